@@ -1,0 +1,1 @@
+"""FastAPI app: HTTP schemas, routes, server-sent events (issue: job API)."""

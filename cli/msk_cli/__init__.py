@@ -1,0 +1,1 @@
+"""The ``msk`` command line: the entry point that chooses implementations."""

@@ -1,0 +1,157 @@
+"""``msk``: model information, equilibrium, simulation and benchmarks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _emit(obj: dict[str, Any], as_json: bool) -> None:
+    if as_json:
+        print(json.dumps(obj, indent=None, default=float))
+    else:
+        for k, v in obj.items():
+            if isinstance(v, list | dict) and len(v) > 8:
+                v = f"[{len(v)} entries]"
+            print(f"{k:28s} {v}")
+
+
+def _model(args: argparse.Namespace) -> Any:
+    from msk_model import ModelOptions, load_model
+
+    kwargs: dict[str, Any] = {}
+    if getattr(args, "dt", None):
+        kwargs["timestep"] = args.dt
+    return load_model(ModelOptions(**kwargs))
+
+
+def cmd_model_info(args: argparse.Namespace) -> int:
+    _emit(_model(args).info(), args.json)
+    return 0
+
+
+def cmd_model_equilibrium(args: argparse.Namespace) -> int:
+    from msk_model.posture import TABLE_IV, equilibrium, standing_com_height
+
+    model = _model(args)
+    eq = equilibrium(model)
+    q = model.to_paper_units(eq.qpos)
+    out = {
+        "q": [float(x) for x in q],
+        "coordinates": model.coordinates,
+        "units": "m for q1-q3, degrees otherwise",
+        "activations": {n: float(a) for n, a in zip(model.muscle_names, eq.activations,
+                                                     strict=True)},
+        "forces": {n: float(f) for n, f in zip(model.muscle_names, eq.forces, strict=True)},
+        "residual": eq.residual,
+        "residual_units": "max |M qacc| over the 23 dofs, N or N m",
+        "pose_cost_eq12": eq.pose_cost,
+        "table_iv": {c: TABLE_IV[c[:-2] if c[-2:] in ("_r", "_l") else c]
+                     for c in model.coordinates},
+        "com_height_m": float(_com_height(model, eq.qpos)),
+        "standing_com_height_m": standing_com_height(model),
+    }
+    _emit(out, args.json)
+    return 0
+
+
+def _com_height(model: Any, qpos: np.ndarray) -> float:
+    import mujoco
+
+    d = mujoco.MjData(model.mj)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(model.mj, d)
+    mujoco.mj_comPos(model.mj, d)
+    return float(d.subtree_com[1][1])
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from msk_model.io import read_excitations, write_trajectory_csv
+    from msk_model.posture import equilibrium, standing_com_height
+    from msk_model.simulate import timed
+
+    model = _model(args)
+    exc = read_excitations(Path(args.excitations), model)
+    eq = equilibrium(model)
+    from msk_model.simulate import simulate
+
+    tr, wall = timed(simulate, model, exc, eq.state, t_end=args.t_end, record_every=1)
+    res = tr.result
+    out = {
+        "status": res.status.value,
+        "message": res.message,
+        "liftoff_time_s": res.t_final if res.status.value == "liftoff" else None,
+        "jump_height_m": res.ballistic_height() - standing_com_height(model),
+        "objective_eq10_m": res.ballistic_height(),
+        "penalty_eq11": 0.001 * res.penalty_integral,
+        "peak_vgrf_n": res.peak_vgrf,
+        "steps": res.steps,
+        "dt": model.mj.opt.timestep,
+        "wall_s": wall,
+    }
+    if args.out:
+        outdir = Path(args.out)
+        outdir.mkdir(parents=True, exist_ok=True)
+        write_trajectory_csv(outdir / "trajectory.csv", model, tr)
+        (outdir / "result.json").write_text(json.dumps(out, indent=2))
+    _emit(out, args.json)
+    return 0 if res.status.value != "diverged" else 3
+
+
+def cmd_bench_sim(args: argparse.Namespace) -> int:
+    from msk_model.bench import bench_sim
+
+    _emit(bench_sim(_model(args), threads=args.threads), args.json)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="msk", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    model = sub.add_parser("model", help="the musculoskeletal model").add_subparsers(
+        dest="what", required=True)
+    info = model.add_parser("info", help="bodies, dofs, muscles, states, mass, names")
+    info.add_argument("--json", action="store_true")
+    info.set_defaults(func=cmd_model_info)
+    eq = model.add_parser("equilibrium", help="the initial squat (Table IV, eqs. 12-14)")
+    eq.add_argument("--json", action="store_true")
+    eq.set_defaults(func=cmd_model_equilibrium)
+
+    sim = sub.add_parser("simulate", help="one forward simulation from the squat")
+    sim.add_argument("--excitations", required=True, help="CSV: time + 27 or 54 muscles")
+    sim.add_argument("--t-end", type=float, required=True, help="time limit, s")
+    sim.add_argument("--dt", type=float, default=None, help="integration step, s")
+    sim.add_argument("--out", default=None, help="directory for trajectory.csv")
+    sim.add_argument("--json", action="store_true")
+    sim.set_defaults(func=cmd_simulate)
+
+    bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
+                                                                     required=True)
+    bs = bench.add_parser("sim", help="integration steps per second")
+    bs.add_argument("--json", action="store_true")
+    bs.add_argument("--threads", type=int, default=None)
+    bs.add_argument("--dt", type=float, default=None)
+    bs.set_defaults(func=cmd_bench_sim)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``msk`` console script."""
+    from msk_model.model import ModelError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ModelError as exc:
+        print(f"msk: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

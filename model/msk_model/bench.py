@@ -1,0 +1,90 @@
+"""Simulation speed benchmark: figures measured in one run, never asserted."""
+
+from __future__ import annotations
+
+import os
+import time
+from typing import Any
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from msk_model.model import JumpModel, load_bare_model
+from msk_model.posture import equilibrium
+from msk_model.simulate import BatchSimulator, Excitations, simulate
+
+
+def _jump_like_excitations(model: JumpModel, t_end: float) -> Excitations:
+    """Equilibrium activations, ramping the extensors up over the first 0.1 s."""
+    eq = equilibrium(model)
+    extensors = {"SOL", "GAS", "VAS", "GMAXL", "GMAXM", "HAMS", "ERCSPN", "ADM"}
+    late = eq.activations.copy()
+    for j, name in enumerate(model.muscle_names):
+        if name[:-2] in extensors:
+            late[j] = max(late[j], 0.6)
+    times = np.array([0.0, 0.1, t_end])
+    return Excitations(times, np.vstack([eq.activations, late, late]))
+
+
+def bench_sim(model: JumpModel, *, t_end: float = 0.3, repeats: int = 3,
+              threads: int | None = None) -> dict[str, Any]:
+    """Steps per second of the full model on one thread and on all threads, the
+    bare MuJoCo step of the same skeleton and tendons, and a 0.3 s simulation."""
+    threads = threads or os.cpu_count() or 1
+    eq = equilibrium(model)
+    exc = _jump_like_excitations(model, t_end)
+    dt = model.mj.opt.timestep
+
+    best_single = np.inf
+    steps = 0
+    status = ""
+    for _ in range(repeats):
+        t = time.perf_counter()
+        tr = simulate(model, exc, eq.state, t_end=t_end, record_every=0, liftoff_min_t=t_end)
+        best_single = min(best_single, time.perf_counter() - t)
+        steps, status = tr.result.steps, tr.result.status.value
+
+    nsim = 4 * threads
+    node_u = np.broadcast_to(exc.values, (nsim, *exc.values.shape)).copy()
+    rates = {}
+    for n in sorted({1, threads}):
+        sim = BatchSimulator(model, n)
+        best = np.inf
+        total = 0
+        for _ in range(repeats):
+            t = time.perf_counter()
+            res = sim.run(exc.times, node_u, eq.state, t_end=t_end, liftoff_min_t=t_end)
+            best = min(best, time.perf_counter() - t)
+            total = sum(r.steps for r in res)
+        rates[n] = total / best
+
+    bare = load_bare_model(model.options)
+    d = mujoco.MjData(bare)
+    d.qpos[:] = eq.qpos
+    mujoco.mj_forward(bare, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    st = np.zeros(mujoco.mj_stateSize(bare, spec))
+    mujoco.mj_getState(bare, d, st, spec)
+    nstep = round(t_end / dt)
+    ctrl = np.zeros((1, nstep, bare.nu))
+    best_bare = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        rollout.rollout(bare, d, st[None], ctrl, skip_checks=False)
+        best_bare = min(best_bare, time.perf_counter() - t)
+    bare_rate = nstep / best_bare
+    return {
+        "steps_per_s_1thread": rates[1],
+        "steps_per_s_all_threads": rates[threads],
+        "threads": threads,
+        "parallel_speedup": rates[threads] / rates[1],
+        "dt": dt,
+        "sim_0p3s_ms_1thread": 1000 * best_single * (0.3 / t_end),
+        "sim_steps": steps,
+        "sim_status": status,
+        "bare_mujoco_steps_per_s": bare_rate,
+        "full_over_bare_cost": bare_rate / rates[1],
+        "cpu_count": os.cpu_count(),
+        "mujoco_version": mujoco.__version__,
+    }

@@ -1,0 +1,119 @@
+/* msk_core: the compiled right-hand side and simulation driver of the
+ * Anderson & Pandy (1999) jumping model, run by MuJoCo.
+ *
+ * Every parameter lives in the mjModel (numeric "msk_core", actuator dynprm,
+ * site ids) and every per-simulation value in mjData (act, userdata), so the
+ * callbacks hold no state and are safe on many threads at once.
+ */
+#ifndef MSK_CORE_H
+#define MSK_CORE_H
+
+#include <mujoco/mujoco.h>
+
+#define MSK_API __attribute__((visibility("default")))
+
+#define MSK_MAGIC 7357.0
+#define MSK_VERSION 1
+
+/* layout of numeric "msk_core" (numeric index 0) */
+#define MSK_C_MAGIC 0
+#define MSK_C_VERSION 1
+#define MSK_C_NMUSCLE 2
+#define MSK_C_MUSCLE0 3
+#define MSK_C_GROUNDACT 4
+#define MSK_C_NSPRING 5
+#define MSK_C_NLIG 6
+#define MSK_C_GROUND 7    /* 10 values: a b y0 cy g0 ga gb kh ch mu */
+#define MSK_C_CURVES 17   /* 6 values: fl_width fpe_k fpe_e0 fv_A fv_ecc fv_c */
+#define MSK_C_EXPCLAMP 23
+#define MSK_C_LIFTOFF_FY 24 /* total vertical ground force below which the feet bear no load */
+#define MSK_C_SITES 25    /* nspring site ids */
+#define MSK_MAX_SPRING 10
+#define MSK_C_LIG (MSK_C_SITES + MSK_MAX_SPRING) /* nlig rows: dof K1 K2 K3 K4 th1 th2 */
+#define MSK_LIG_ROW 7
+
+/* layout of mjData.userdata */
+#define MSK_U_ANCHOR 0                               /* 2 per spring: x0, z0 targets */
+#define MSK_U_GRF (MSK_U_ANCHOR + 2 * MSK_MAX_SPRING)  /* 3 per spring: world force */
+#define MSK_U_LIG (MSK_U_GRF + 3 * MSK_MAX_SPRING)     /* one per ligament row */
+#define MSK_MAX_LIG 17
+#define MSK_U_LIGSQ (MSK_U_LIG + MSK_MAX_LIG)          /* sum of squared ligament torques */
+#define MSK_U_FY (MSK_U_LIGSQ + 1)                     /* total vertical ground force */
+#define MSK_NUSERDATA (MSK_U_FY + 1)
+
+/* muscle dynprm layout */
+#define MSK_P_F0 0
+#define MSK_P_L0 1
+#define MSK_P_LST 2
+#define MSK_P_PENN 3
+#define MSK_P_VMAX 4
+#define MSK_P_TRISE 5
+#define MSK_P_TFALL 6
+#define MSK_P_EPS0 7
+#define MSK_P_AMIN 8
+#define MSK_P_IMPLICIT 9
+
+/* rollout status */
+#define MSK_ST_RUNNING 0
+#define MSK_ST_LIFTOFF 1
+#define MSK_ST_TEND 2
+#define MSK_ST_DIVERGED 3
+
+/* one recorded frame, in this order */
+#define MSK_REC_FIELDS(nq, nv, nmus, nspring, nlig) \
+  (1 + (nq) + (nv) + 3 * (nmus) + 3 * (nspring) + 6 + (nlig))
+
+typedef struct {
+  int status;           /* MSK_ST_* */
+  int steps;            /* integration steps taken */
+  double t_final;       /* time at the end (lift-off time if status is LIFTOFF) */
+  double com_y;         /* whole-body centre-of-mass height at t_final */
+  double com_vy;        /* its vertical velocity at t_final */
+  double penalty_integral; /* integral of the summed squared ligament torques */
+  double peak_fy;       /* peak total vertical ground force */
+  int nrec;             /* frames recorded */
+  int nsaved;           /* states saved at save_times */
+  int diverged_step;    /* step at which divergence was detected, -1 if none */
+  char message[120];
+} msk_result;
+
+typedef struct {
+  double t_end;            /* time limit */
+  int max_steps;           /* hard cap on steps */
+  int nnode;               /* number of control nodes */
+  const double* node_t;    /* (nnode) node times, increasing */
+  double liftoff_min_t;    /* lift-off is not declared before this time */
+  int record_every;        /* record a frame every this many steps; 0: never */
+  int max_rec;             /* capacity of the record buffer in frames */
+  int nsave;               /* number of save times */
+  const double* save_t;    /* (nsave) increasing times at which to save the state */
+} msk_options;
+
+MSK_API void msk_install(void);
+MSK_API void msk_uninstall(void);
+MSK_API int msk_is_msk_model(const mjModel* m);
+MSK_API int msk_state_size(const mjModel* m);
+MSK_API int msk_record_size(const mjModel* m);
+
+MSK_API mjtNum msk_act_dyn(const mjModel* m, const mjData* d, int id);
+MSK_API void msk_passive(const mjModel* m, mjData* d);
+
+/* normalized muscle curves, exposed for tests */
+MSK_API double msk_fl(const mjModel* m, double lnorm);
+MSK_API double msk_fpe(const mjModel* m, double lnorm);
+MSK_API double msk_fv(const mjModel* m, double vnorm);
+MSK_API double msk_fv_inv(const mjModel* m, double f);
+MSK_API double msk_force_rate(const mjModel* m, int id, double a, double F, double lmt, double vmt);
+MSK_API double msk_isometric_force(const mjModel* m, int id, double a, double lmt);
+MSK_API void msk_fiber_state(const mjModel* m, int id, double F, double lmt,
+                           double* lm, double* cos_alpha);
+
+MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, double t0,
+                       const double* node_u, const msk_options* opt,
+                       double* rec, double* saved, msk_result* res);
+
+MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, int nsim,
+                             const double* state0, const double* t0, const double* node_u,
+                             const msk_options* opt, double* saved, msk_result* res);
+
+#endif

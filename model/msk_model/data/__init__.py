@@ -1,0 +1,1 @@
+"""Committed model tables derived by the project's own tools (see tools/)."""

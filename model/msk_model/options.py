@@ -1,0 +1,40 @@
+"""Model options: every number a simulation may change, with the paper's defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from msk_model.ground import GroundParams
+
+
+@dataclass(frozen=True)
+class MuscleCurves:
+    """Shapes of the normalized Hill curves (see docs/decisions/0005-muscle-model.md)."""
+
+    fl_width: float = 0.45  # active force-length: exp(-((l - 1) / w)^2)
+    fpe_k: float = 4.0  # passive: (exp(k (l - 1) / e0) - 1) / (exp(k) - 1) for l > 1
+    fpe_e0: float = 0.6  # passive strain at which the passive force equals F0
+    fv_a: float = 0.25  # Hill's a/F0 for shortening: (1 + v) / (1 - v / a)
+    fv_eccentric: float = 1.8  # lengthening asymptote of the force-velocity curve
+    fv_c: float = 0.16  # lengthening shape; 0.8 / c equals the shortening slope at v = 0
+
+
+@dataclass(frozen=True)
+class ModelOptions:
+    """Options of the musculoskeletal model. Defaults are the paper's values."""
+
+    timestep: float = 2.0e-4  # s; semi-implicit Euler (docs/decisions/0006-integrator.md)
+    tau_rise: float = 0.022  # s, eq. 7
+    tau_fall: float = 0.200  # s, eq. 7
+    a_min: float = 0.01  # lower bound of activation, eq. 6
+    tendon_strain_at_f0: float = 0.033
+    vmax_per_l0: float = 10.0  # v_max = 10 l0 per second
+    strength_scale: dict[str, float] = field(default_factory=dict)  # per actuator, no suffix
+    ground: GroundParams = field(default_factory=GroundParams)
+    curves: MuscleCurves = field(default_factory=MuscleCurves)
+    damping: float = 1.0e-3  # N m s, eq. 5
+    ligaments: bool = True
+    muscles: bool = True  # False: muscles transmit no force (their states still evolve)
+    implicit_force: bool = True  # linearly implicit update of the stiff force state
+    liftoff_force: float = 1.0  # N; the feet bear no load below this total vertical force
+    exp_clamp: float = 40.0  # largest exponent evaluated by eqs. 1 and 4

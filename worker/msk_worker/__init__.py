@@ -1,0 +1,1 @@
+"""Celery app and tasks, and the Celery-backed evaluator (issue: distributed evaluation)."""
