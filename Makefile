@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 lint: install
-	$(VENV)/bin/ruff check model services worker api tests tools benchmarks
+	$(VENV)/bin/ruff check model services worker api cli tests tools $(wildcard benchmarks)
 
 typecheck: install
 	$(VENV)/bin/mypy

@@ -315,7 +315,7 @@ def seed_cylinders(fm: FrameMap) -> dict[str, Cylinder]:
         "ILPSO_pubic_ramus": _on_via_point(
             "pelvis", via_point(fm, "ILPSO", 2), hip_ours, ilpso_ax, 0.03, 0.05),
         "HAMS_condyles": Cylinder("thigh", knee.copy(), ax, 0.035, 0.05),
-        "GAS_condyles": Cylinder("thigh", knee.copy(), ax, 0.018, 0.05),
+        "GAS_condyles": Cylinder("thigh", knee.copy(), ax, 0.015, 0.05),
         "QUAD_knee": Cylinder("thigh", raj["KnExt_at_fem"]["pos"] + thigh_hip, ax, 0.025, 0.05),
     }
 
@@ -532,19 +532,20 @@ def _cyl(name: str, d: float = 0.03, comps: tuple[int, ...] = (0, 1)) -> list[Pa
 # see earlier results. Points move at most 2 cm from their mapped position.
 FIT_GROUPS: list[tuple[dict[str, float], list[Param]]] = [
     ({"VAS": 1.0}, _cyl("QUAD_knee") + _pt([("VAS", 2)])),
-    ({"RF": 1.0}, _pt([("RF", 1)])),
+    ({"RF": 1.0}, _pt([("RF", 1)], 0.03)),
     ({"HAMS": 1.0}, _cyl("HAMS_condyles") + _pt([("HAMS", 1)])),
     ({"GRA": 1.0}, _pt([("GRA", 1)])),
     ({"BFSH": 1.0}, _pt([("BFSH", 1)])),
     ({"SAR": 1.0}, _pt([("SAR", 2)])),
-    ({"GAS": 1.0}, _cyl("GAS_condyles")),
+    ({"GAS": 1.0}, _cyl("GAS_condyles", 0.01) + _pt([("GAS", 0)], 0.015)),
+    ({"TFL": 1.0}, _pt([("TFL", 3)])),
     ({"ILPSO": 1.0}, _cyl("ILPSO_pubic_ramus", comps=(0, 1, 2))),
 ]
 
 
 # Actuators whose length constant is fitted with their points (no constant-length part of the
 # path is free to absorb it: single origin and insertion points around a cylinder).
-ABSOLUTE_LENGTH = {"RF"}
+ABSOLUTE_LENGTH = {"RF", "GAS"}
 
 
 class Evaluator:
@@ -666,14 +667,17 @@ def fit_group(ev: Evaluator, weights: dict[str, float], params: list[Param]) -> 
         out = []
         for act, wt in weights.items():
             dr, dl = ev.residuals(act)
-            out += [wt * dr, 0.3 * wt * (dl - (0.0 if act in ABSOLUTE_LENGTH else dl.mean()))]
+            if act in ABSOLUTE_LENGTH:
+                out += [wt * dr, wt * dl]
+            else:
+                out += [wt * dr, 0.3 * wt * (dl - dl.mean())]
         return np.concatenate(out) * 1e3
 
     lo = np.array([p.lo for p in params]) * 1e3
     hi = np.array([p.hi for p in params]) * 1e3
     for k, p in enumerate(params):
         if p.kind == "radius":
-            lo[k] = max(lo[k], (0.01 - seed[k]) * 1e3)
+            lo[k] = max(lo[k], (0.005 - seed[k]) * 1e3)
     x0 = np.full(len(params), shift)
     before = np.sqrt(np.mean(np.square(fun(x0))))
     res = least_squares(fun, x0, bounds=(lo + shift, hi + shift), diff_step=0.003,

@@ -142,6 +142,7 @@ def library() -> ctypes.CDLL:
         "msk_fv": (d, [vp, d]),
         "msk_fv_inv": (d, [vp, d]),
         "msk_force_rate": (d, [vp, ip, d, d, d, d]),
+        "msk_force_rate_slope": (d, [vp, ip, d, d, d, d]),
         "msk_isometric_force": (d, [vp, ip, d, d]),
         "msk_fiber_state": (None, [vp, ip, d, d, dp, dp]),
         "msk_rollout": (

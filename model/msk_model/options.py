@@ -23,7 +23,7 @@ class MuscleCurves:
 class ModelOptions:
     """Options of the musculoskeletal model. Defaults are the paper's values."""
 
-    timestep: float = 2.0e-4  # s; semi-implicit Euler (docs/decisions/0006-integrator.md)
+    timestep: float = 1.0e-4  # s; semi-implicit Euler (docs/decisions/0006-integrator.md)
     tau_rise: float = 0.022  # s, eq. 7
     tau_fall: float = 0.200  # s, eq. 7
     a_min: float = 0.01  # lower bound of activation, eq. 6

@@ -37,6 +37,11 @@ TABLE_IV: dict[str, float] = {
 }
 # entries the paper solved for (the daggered ones that are not fixed by symmetry)
 SOLVED = ("pelvis_ty", "pelvis_tilt", "subtalar_angle", "mtp_angle")
+# N^2 m^2 per rad^2 of departure of the solved angles from Table IV. In this model the
+# toe springs carry little load in the squat, so eq. 12 hardly depends on the metatarsal
+# angle (0.01 % over 35 deg) and alone leaves it undetermined; this small term picks the
+# Table IV value among near-equal optima (docs/decisions/0008-initial-squat.md).
+TIE_BREAK = 30.0
 
 
 def _base(name: str) -> str:
@@ -102,14 +107,17 @@ def _solve_pose(model: JumpModel) -> tuple[np.ndarray, float]:
 
     def cost(x: np.ndarray) -> float:
         t = torques(x)
-        return float(np.sum(t[6:] ** 2)) / weight
+        tie = TIE_BREAK * float(np.sum((x[1:] - x_table[1:]) ** 2))
+        return (float(np.sum(t[6:] ** 2)) + tie) / weight
 
     def pelvis(x: np.ndarray) -> np.ndarray:
         t = torques(x)
         return np.array([t[1] / weight, t[5] / weight])  # vertical force, tilt moment
 
-    x0 = np.array([TABLE_IV["pelvis_ty"], math.radians(TABLE_IV["pelvis_tilt"]),
-                   math.radians(TABLE_IV["subtalar_angle"]), math.radians(TABLE_IV["mtp_angle"])])
+    x_table = np.array([TABLE_IV["pelvis_ty"], math.radians(TABLE_IV["pelvis_tilt"]),
+                        math.radians(TABLE_IV["subtalar_angle"]),
+                        math.radians(TABLE_IV["mtp_angle"])])
+    x0 = x_table.copy()
     # the pelvis height must put the springs at their loaded height: solve that first
     for _ in range(60):
         r = pelvis(x0)[0]
@@ -125,7 +133,7 @@ def _solve_pose(model: JumpModel) -> tuple[np.ndarray, float]:
                    options={"ftol": 1e-14, "maxiter": 500})
     x = res.x
     q = _set_solved(model, q0, x)
-    return q, float(cost(x) * weight)
+    return q, float(np.sum(torques(x)[6:] ** 2))
 
 
 def _muscle_forces(model: JumpModel, q: np.ndarray, torques: np.ndarray

@@ -1,1 +1,1 @@
-"""The application layer: problem specs, optimizer, evaluators, job storage (issue: optimization)."""
+"""The application layer: problem specs, optimizer, evaluators, job storage."""

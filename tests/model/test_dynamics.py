@@ -168,10 +168,13 @@ class TestBadInput:
             simulate(model, Excitations.constant(np.full(54, 0.1)), s, t_end=0.01)
 
 
-def test_divergence_is_detected_and_reported(model: JumpModel) -> None:
-    """A state with absurd velocities diverges; the run says so instead of resetting."""
+@pytest.mark.parametrize(("index", "value"), [(23 + 1, -50.0), (1, 0.5)],
+                         ids=["slammed-into-the-ground", "started-deep-in-the-ground"])
+def test_divergence_is_detected_and_reported(model: JumpModel, index: int, value: float) -> None:
+    """A body driven 50 m/s into the ground, or started half a metre below it,
+    diverges; the run says so (MuJoCo alone would reset silently)."""
     s = equilibrium(model).state.copy()
-    s[23 + 15] = 5e3  # toes spinning at 5000 rad/s
+    s[index] = value
     tr = simulate(model, Excitations.constant(np.full(54, 0.1)), s, t_end=0.1)
     assert tr.result.status is SimStatus.DIVERGED
     assert "diverged" in tr.result.message

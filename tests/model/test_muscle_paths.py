@@ -34,9 +34,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
-
 from msk_model.mjcf import build_mjcf
-from msk_model.skeleton import coordinate_names
 
 REF_PATH = Path(__file__).resolve().parents[1] / "data" / "gait2392_reference.json"
 H = 1e-5  # rad, finite-difference step
@@ -90,18 +88,6 @@ def length_and_arms(m: mujoco.MjModel, d: mujoco.MjData, tendon: str, deg: dict[
     return length, arms
 
 
-def mirror_posture(deg: dict[str, float]) -> dict[str, float]:
-    """Right-leg coordinates -> the same values on the left leg; trunk bending and rotation
-    change sign (they are not symmetric), extension keeps it."""
-    out = {}
-    for k, v in deg.items():
-        if k.endswith("_r"):
-            out[k[:-2] + "_l"] = v
-        elif k in ("lumbar_bending", "lumbar_rotation"):
-            out[k] = -v
-        else:
-            out[k] = v
-    return out
 
 
 @cache
@@ -154,3 +140,72 @@ def test_agreement_with_gait2392(act: str) -> None:
     tol_arm, tol_len = TOLERANCE_MM.get(act, DEFAULT_TOL_MM)
     assert r["rms_arm"] * 1e3 <= tol_arm, f"{act}: RMS moment-arm diff {r['rms_arm'] * 1e3:.1f} mm"
     assert r["rms_len"] * 1e3 <= tol_len, f"{act}: RMS length diff {r['rms_len'] * 1e3:.1f} mm"
+
+
+def _fine_sweep(coord: str) -> np.ndarray:
+    """1-degree sweep over the reference grid's range of ``coord`` (the jumping range)."""
+    vals = reference()["sweeps"][coord]
+    return np.arange(min(vals), max(vals) + 0.5, 1.0)
+
+
+@pytest.mark.parametrize("act", list(json.loads(REF_PATH.read_text())["actuators"]))
+def test_lengths_continuous(act: str) -> None:
+    """No length jump (wrap snapping, endpoint inside a cylinder) on 1-degree sweeps of every
+    spanned coordinate from both base postures: neighbours differ by < 2 mm and the second
+    difference (departure from the local trend) stays < 0.3 mm."""
+    ref = reference()
+    m = model()
+    d = mujoco.MjData(m)
+    tid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TENDON, f"{act}_r")
+    for bname, base in ref["bases"].items():
+        for coord in ref["actuators"][act]["coordinates"]:
+            lengths = []
+            for v in _fine_sweep(coord):
+                set_posture(m, d, {**base, coord: float(v)})
+                lengths.append(float(d.ten_length[tid]))
+            dl = np.diff(lengths)
+            d2 = np.diff(lengths, 2)
+            assert np.max(np.abs(dl)) < 2e-3, f"{act} {bname} {coord}: step {np.max(np.abs(dl))}"
+            assert np.max(np.abs(d2)) < 3e-4, f"{act} {bname} {coord}: kink {np.max(np.abs(d2))}"
+
+
+def _random_postures(n: int, seed: int = 3) -> list[dict[str, float]]:
+    """Postures with independent right and left legs inside the reference ranges (deg)."""
+    rng = np.random.default_rng(seed)
+    sweeps = reference()["sweeps"]
+    out = []
+    for _ in range(n):
+        deg: dict[str, float] = {}
+        for c, vals in sweeps.items():
+            for side in ("r", "l"):
+                name = _side_name(c, side)
+                if name in deg:
+                    continue
+                deg[name] = float(rng.uniform(min(vals), max(vals)))
+        out.append(deg)
+    return out
+
+
+def test_left_is_mirror_of_right() -> None:
+    """Every left tendon has the right tendon's length at the mirrored posture (legs swapped,
+    lumbar bending and rotation negated)."""
+    m = model()
+    d = mujoco.MjData(m)
+    names = coordinate_names()
+    acts = list(reference()["actuators"])
+    for deg in _random_postures(12):
+        mirrored: dict[str, float] = {}
+        for k, v in deg.items():
+            if k.endswith("_r"):
+                mirrored[k[:-2] + "_l"] = v
+            elif k.endswith("_l"):
+                mirrored[k[:-2] + "_r"] = v
+            else:
+                mirrored[k] = -v if k in ("lumbar_bending", "lumbar_rotation") else v
+        assert set(mirrored) <= set(names)
+        set_posture(m, d, deg)
+        right = {a: float(d.ten_length[m.tendon(f"{a}_r").id]) for a in acts}
+        set_posture(m, d, mirrored)
+        left = {a: float(d.ten_length[m.tendon(f"{a}_l").id]) for a in acts}
+        for a in acts:
+            assert left[a] == pytest.approx(right[a], abs=1e-9), a

@@ -90,9 +90,21 @@ MSK_API void msk_fiber_state(const mjModel* m, int id, double F, double lmt,
   *cos_alpha = along / l;
 }
 
-/* dF/dt of eq. 6 for activation a, force F, length lmt and velocity vmt */
-MSK_API double msk_force_rate(const mjModel* m, int id, double a, double F,
-                              double lmt, double vmt) {
+/* derivative of msk_fv_inv */
+static double fv_inv_slope(const mjModel* m, double f) {
+  const mjtNum* c = core(m) + MSK_C_CURVES;
+  double A = c[3], fecc = c[4], cc = c[5];
+  if (f < 0.0) return 1.0 + 1.0 / A;
+  if (f <= 1.0) { double q = 1.0 + f / A; return (1.0 + 1.0 / A) / (q * q); }
+  double fhi = fecc - 0.05 * (fecc - 1.0);
+  double x = fecc - (f <= fhi ? f : fhi);
+  return cc * (fecc - 1.0) / (x * x);
+}
+
+/* dF/dt of eq. 6 and (if slope) its derivative with respect to F, holding the
+ * fibre geometry fixed (the tendon's own stretch moves the fibre by F/kT only) */
+static double force_rate(const mjModel* m, int id, double a, double F, double lmt,
+                         double vmt, double* slope) {
   const mjtNum* p = m->actuator_dynprm + id * mjNDYN;
   double f0 = p[MSK_P_F0], l0 = p[MSK_P_L0], lst = p[MSK_P_LST];
   double vmax = p[MSK_P_VMAX];
@@ -107,8 +119,24 @@ MSK_API double msk_force_rate(const mjModel* m, int id, double a, double F,
   double vm = msk_fv_inv(m, fv) * vmax; /* fibre velocity, lengthening + */
   double vt = vmt - vm / ca;            /* tendon stretch rate */
   double rate = kt * vt;
-  if (F <= 0.0 && rate < 0.0) rate = 0.0; /* a slack tendon pushes nothing */
+  if (F <= 0.0 && rate < 0.0) {
+    if (slope) *slope = 0.0;
+    return 0.0; /* a slack tendon pushes nothing */
+  }
+  if (slope) *slope = -kt * vmax * fv_inv_slope(m, fv) / (ca * ca * f0 * afl);
   return rate;
+}
+
+MSK_API double msk_force_rate(const mjModel* m, int id, double a, double F,
+                              double lmt, double vmt) {
+  return force_rate(m, id, a, F, lmt, vmt, NULL);
+}
+
+MSK_API double msk_force_rate_slope(const mjModel* m, int id, double a, double F,
+                                    double lmt, double vmt) {
+  double slope;
+  force_rate(m, id, a, F, lmt, vmt, &slope);
+  return slope;
 }
 
 /* force in isometric equilibrium (fibre velocity zero) at activation a */
@@ -146,13 +174,10 @@ static mjtNum muscle_dyn(const mjModel* m, const mjData* d, int id) {
 
   /* eq. 6, linearly implicit in F: F+ = F + dt f / (1 - dt df/dF) */
   double lmt = d->actuator_length[id], vmt = d->actuator_velocity[id];
-  double f = msk_force_rate(m, id, a_new, F, lmt, vmt);
+  double J;
+  double f = force_rate(m, id, a_new, F, lmt, vmt, &J);
   double F_new = F + dt * f;
-  if (p[MSK_P_IMPLICIT] != 0.0) {
-    double h = 1e-6 * p[MSK_P_F0] + 1e-9;
-    double J = (msk_force_rate(m, id, a_new, F + h, lmt, vmt) - f) / h;
-    if (J < 0.0) F_new = F + dt * f / (1.0 - dt * J);
-  }
+  if (p[MSK_P_IMPLICIT] != 0.0 && J < 0.0) F_new = F + dt * f / (1.0 - dt * J);
   if (F_new < 0.0) F_new = 0.0;
 
   mjtNum* adot = d->act_dot + adr;

@@ -104,6 +104,8 @@ MSK_API double msk_fpe(const mjModel* m, double lnorm);
 MSK_API double msk_fv(const mjModel* m, double vnorm);
 MSK_API double msk_fv_inv(const mjModel* m, double f);
 MSK_API double msk_force_rate(const mjModel* m, int id, double a, double F, double lmt, double vmt);
+MSK_API double msk_force_rate_slope(const mjModel* m, int id, double a, double F, double lmt,
+                                    double vmt);
 MSK_API double msk_isometric_force(const mjModel* m, int id, double a, double lmt);
 MSK_API void msk_fiber_state(const mjModel* m, int id, double F, double lmt,
                            double* lm, double* cos_alpha);
