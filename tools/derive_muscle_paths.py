@@ -17,8 +17,10 @@ Frame maps (gait2392 body -> ours), anchored on joint centres:
                    sends gait2392's mtp centre onto ours (our foot is deeper: shoe).
 Conditional and moving points become fixed points or wrapping cylinders (see RECIPES).
 
-Usage: ``.venv/bin/python tools/derive_muscle_paths.py [--fit]``. ``--fit`` refines a few
-cylinder and insertion parameters against tests/data/gait2392_reference.json (needs MuJoCo).
+Usage: ``.venv/bin/python tools/derive_muscle_paths.py [--no-fit]``. By default a few
+cylinder and knee-insertion parameters are then fitted to tests/data/gait2392_reference.json
+(written by tools/gait2392_reference.py) with this model's MJCF builder, and constant length
+offsets are calibrated; ``--no-fit`` writes the mapped, unfitted paths.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import csv
 import json
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -167,7 +169,6 @@ class Recipe:
     pelvis_anchor: str = "hip"
     notes: str = ""
     end_fix: bool = True  # match the constant within-body end lengths of the components
-    overrides: dict[int, list[float]] = field(default_factory=dict)  # entry index -> our point
 
 
 def _w(name: str, share: float = 1.0) -> tuple[str, float]:
@@ -479,21 +480,14 @@ def _spline_eval(fn: dict[str, Any], x: float) -> float:
     return float(np.interp(x, fn["x"], fn["y"]))
 
 
-def derive(params: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The full muscle_paths.json content; ``params`` overrides cylinders / insertion."""
+def derive() -> dict[str, Any]:
+    """The unfitted muscle_paths.json content: mapped points, seeded cylinders."""
     extract = load_extract()
     fm = make_frame_map(extract)
     paths = muscle_paths(extract)
     f0 = muscle_f0(extract)
     cyl = seed_cylinders(fm)
     ins = seed_insertion(fm, paths)
-    if params:
-        for cname, cp in params.get("cylinders", {}).items():
-            c = cyl[cname]
-            cyl[cname] = Cylinder(c.body, np.array(cp.get("pos", c.pos)), np.array(
-                cp.get("axis", c.axis)), float(cp.get("radius", c.radius)), c.half_length)
-        if "insertion" in params:
-            ins = {"QUAD": np.array(params["insertion"])}
     muscles = {n: build_muscle(n, RECIPES[n], fm, paths, f0, cyl, ins) for n in ORDER}
     return {
         "provenance": PROVENANCE,
@@ -538,7 +532,6 @@ FIT_GROUPS: list[tuple[dict[str, float], list[Param]]] = [
     ({"BFSH": 1.0}, _pt([("BFSH", 1)])),
     ({"SAR": 1.0}, _pt([("SAR", 2)])),
     ({"GAS": 1.0}, _cyl("GAS_condyles", 0.01) + _pt([("GAS", 0)], 0.015)),
-    ({"TFL": 1.0}, _pt([("TFL", 3)])),
     ({"ILPSO": 1.0}, _cyl("ILPSO_pubic_ramus", comps=(0, 1, 2))),
 ]
 
@@ -683,7 +676,6 @@ def fit_group(ev: Evaluator, weights: dict[str, float], params: list[Param]) -> 
     res = least_squares(fun, x0, bounds=(lo + shift, hi + shift), diff_step=0.003,
                         max_nfev=80)
     after = np.sqrt(np.mean(np.square(fun(res.x))))
-    print("   ", res.status, res.message, np.round(res.x - shift, 1))
     print(f"  fit {'+'.join(weights)}: RMS {before:.2f} -> {after:.2f} mm "
           f"({res.nfev} evaluations)", flush=True)
 
@@ -744,7 +736,8 @@ def _first_segment_far_end(ev: Evaluator, act: str) -> Array:
 
 
 def fit(data: dict[str, Any]) -> dict[str, Any]:
-    """Refine cylinders and a few insertion points (FIT_GROUPS), then calibrate lengths."""
+    """Refine cylinders and a few insertion points (FIT_GROUPS), then calibrate lengths.
+    Deterministic: same inputs, same output."""
     import copy
 
     ref = json.loads(REF_JSON.read_text())
@@ -763,9 +756,12 @@ def fit(data: dict[str, Any]) -> dict[str, Any]:
 PROVENANCE = (
     "Derived by tools/derive_muscle_paths.py from OpenSim gait2392 (Delp et al. 1990; "
     "opensim-models, CC BY 3.0) path points, moved into this model's COM-centred frames by "
-    "joint-centre anchoring (foot: linear map about the ankle, see foot_map); lumped "
-    "actuators use F0-weighted average points; wrap cylinders seeded from Rajagopal et al. "
-    "2016 and fitted to gait2392 lengths and moment arms. Right side; left mirrors z -> -z."
+    "joint-centre anchoring (foot: a linear map about the ankle centre); lumped actuators use "
+    "F0-weighted average points; wrap cylinders seeded from Rajagopal et al. 2016 and gait2392 "
+    "via points; the knee cylinders and a few knee insertions fitted to gait2392 moment arms "
+    "(tests/data/gait2392_reference.json), constant length offsets calibrated. Right side; "
+    "the left side mirrors points and cylinder axes z -> -z. See "
+    "docs/decisions/0003-muscle-paths.md."
 )
 
 

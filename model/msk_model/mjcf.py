@@ -254,9 +254,18 @@ def spring_site_names() -> list[str]:
     return [f"spring_{n}_{side}" for side in SIDES for n, _, _ in spring_sites()]
 
 
-def finalize_numeric(xml: str, site_ids: list[int], options: ModelOptions) -> str:
-    """Write the compiled spring site ids into the ``msk_core`` numeric."""
+def finalize_numeric(xml: str, site_ids: list[int], options: ModelOptions,
+                     slack: dict[str, float] | None = None) -> str:
+    """Write the compiled spring site ids into the ``msk_core`` numeric, and
+    replace the tendon slack length of the muscles named in ``slack``."""
     root = ET.fromstring(xml)
+    for name, lst in (slack or {}).items():
+        act = root.find(f"actuator/general[@name='{name}']")
+        if act is None:
+            raise ValueError(f"no muscle actuator {name!r}")
+        prm = [float(x) for x in act.get("dynprm", "").split()]
+        prm[2] = lst
+        act.set("dynprm", _fmt(prm))
     num = root.find("custom/numeric[@name='msk_core']")
     if num is None:
         raise ValueError("not an msk model: no numeric msk_core")

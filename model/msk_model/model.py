@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import json
-from dataclasses import asdict, dataclass
+import math
+from dataclasses import asdict, dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -38,6 +39,7 @@ class JumpModel:
     options: ModelOptions
     mj: mujoco.MjModel
     xml: str
+    slack_adjusted: dict[str, float] = field(default_factory=dict)  # muscle -> new lsT, m
 
     @cached_property
     def coordinates(self) -> list[str]:
@@ -92,6 +94,7 @@ class JumpModel:
             "timestep_s": self.mj.opt.timestep,
             "integrator": "semi-implicit Euler, linearly implicit muscle force update",
             "mujoco_version": mujoco.__version__,
+            "tendon_slack_adjusted_m": self.slack_adjusted,
         }
 
     def make_data(self) -> mujoco.MjData:
@@ -111,6 +114,38 @@ class JumpModel:
         out = np.array(q, dtype=np.float64, copy=True)
         out[..., 3:] = np.radians(out[..., 3:])
         return out
+
+
+def slack_adjustments(draft: mujoco.MjModel, options: ModelOptions) -> dict[str, float]:
+    """Tendon slack lengths to replace, for muscles whose Table III l0 + lsT does not
+    fit the path this model gives them.
+
+    With the muscle passive in the reference (anatomical) posture, a fibre shorter
+    than ``SLACK_RANGE[0]`` l0 or longer than ``SLACK_RANGE[1]`` l0 means the Table III
+    slack length belongs to a path of different length (the paper tuned lsT to its
+    own paths). Those muscles get the slack length that puts the fibre at l0 in the
+    reference posture: lsT = lMT_ref - l0 cos(alpha0). Left and right stay equal.
+    """
+    d = mujoco.MjData(draft)
+    d.qpos[:] = 0.0
+    mujoco.mj_kinematics(draft, d)
+    mujoco.mj_comPos(draft, d)
+    mujoco.mj_tendon(draft, d)
+    out: dict[str, float] = {}
+    for name in muscles.ACTUATORS:
+        tid = mujoco.mj_name2id(draft, mujoco.mjtObj.mjOBJ_TENDON, f"{name}_r")
+        p = muscles.params(name)
+        lmt = float(d.ten_length[tid])
+        w = p.l0 * math.sin(math.radians(p.pennation_deg))
+        along = max(lmt - p.lst, 1e-6)
+        lm = math.sqrt(along * along + w * w)
+        if not SLACK_RANGE[0] <= lm / p.l0 <= SLACK_RANGE[1]:
+            lst = lmt - p.l0 * math.cos(math.radians(p.pennation_deg))
+            out[f"{name}_r"] = out[f"{name}_l"] = lst
+    return out
+
+
+SLACK_RANGE = (0.5, 1.5)
 
 
 def _options_key(options: ModelOptions) -> str:
@@ -135,12 +170,13 @@ def load_model(options: ModelOptions | None = None, *, paths: dict[str, Any] | N
     draft = mujoco.MjModel.from_xml_string(xml)
     site_ids = [mujoco.mj_name2id(draft, mujoco.mjtObj.mjOBJ_SITE, n)
                 for n in spring_site_names()]
-    xml = finalize_numeric(xml, site_ids, options)
+    slack = slack_adjustments(draft, options) if options.adjust_incompatible_slack else {}
+    xml = finalize_numeric(xml, site_ids, options, slack)
     mj = mujoco.MjModel.from_xml_string(xml)
     names = [mujoco.mj_id2name(mj, mujoco.mjtObj.mjOBJ_JOINT, i) for i in range(mj.njnt)]
     if names != coordinate_names() or mj.nq != 23 or mj.nv != 23:
         raise RuntimeError(f"model coordinates out of the paper's order: {names}")
-    model = JumpModel(options=options, mj=mj, xml=xml)
+    model = JumpModel(options=options, mj=mj, xml=xml, slack_adjusted=slack)
     _CACHE[key] = model
     return model
 

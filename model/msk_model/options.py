@@ -37,4 +37,5 @@ class ModelOptions:
     muscles: bool = True  # False: muscles transmit no force (their states still evolve)
     implicit_force: bool = True  # linearly implicit update of the stiff force state
     liftoff_force: float = 1.0  # N; the feet bear no load below this total vertical force
+    adjust_incompatible_slack: bool = True  # see model.slack_adjustments
     exp_clamp: float = 40.0  # largest exponent evaluated by eqs. 1 and 4

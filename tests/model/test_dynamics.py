@@ -192,3 +192,27 @@ def test_batch_equals_single_runs_bit_for_bit(model: JumpModel) -> None:
         assert batch[i].com_y == one.result.com_y
         assert batch[i].penalty_integral == one.result.penalty_integral
         assert batch[i].steps == one.result.steps
+
+
+def test_slack_lengths_are_table_iii_unless_incompatible_with_the_path(
+        model: JumpModel) -> None:
+    """Only muscles whose Table III l0 + lsT cannot fit their path are changed, and those
+    sit at optimal fibre length in the anatomical posture."""
+    import ctypes
+
+    from msk_model import muscles, native
+
+    lib, mp = native.library(), native.address(model.mj)
+    d = mujoco.MjData(model.mj)
+    mujoco.mj_forward(model.mj, d)
+    assert set(model.slack_adjusted) == {f"{n}_{s}" for n in ("DFIN", "DFEV", "PFIN", "INTOBL")
+                                         for s in "rl"}
+    for i, name in enumerate(model.muscle_names):
+        lst = model.mj.actuator_dynprm[i, 2]
+        if name in model.slack_adjusted:
+            lm, ca = ctypes.c_double(), ctypes.c_double()
+            lib.msk_fiber_state(mp, i, 0.0, d.actuator_length[i], ctypes.byref(lm),
+                                ctypes.byref(ca))
+            assert lm.value / muscles.params(name).l0 == pytest.approx(1.0, abs=1e-6)
+        else:
+            assert lst == pytest.approx(muscles.params(name).lst, abs=1e-12), name

@@ -35,14 +35,24 @@ import mujoco
 import numpy as np
 import pytest
 from msk_model.mjcf import build_mjcf
+from msk_model.skeleton import coordinate_names
 
 REF_PATH = Path(__file__).resolve().parents[1] / "data" / "gait2392_reference.json"
 H = 1e-5  # rad, finite-difference step
 
-# Honest per-actuator limits (mm): RMS moment-arm difference, RMS length difference, over all
-# grid points and spanned coordinates. Set ~20-30 % above what the current paths reach.
-TOLERANCE_MM: dict[str, tuple[float, float]] = {}
-DEFAULT_TOL_MM = (100.0, 1000.0)
+# Per-actuator limits (mm): (RMS moment-arm difference, RMS length difference) over all grid
+# points and spanned coordinates; 1.25 x what the committed paths reach + 0.3 mm, rounded up to
+# 0.5 mm. Largest: GMAXL/GMAXM (the paper's ischial cylinders lift the moment arm above
+# gait2392's in deep hip flexion, by design), DFIN/DFEV/PFEV (ankle axis 16 deg apart).
+TOLERANCE_MM: dict[str, tuple[float, float]] = {
+    "FDH": (4.0, 2.0), "EDH": (3.5, 1.5), "DFIN": (7.0, 3.5), "DFEV": (6.0, 2.5),
+    "PFIN": (5.0, 2.5), "PFEV": (5.5, 3.0), "SOL": (5.0, 2.0), "GAS": (4.0, 3.0),
+    "BFSH": (2.0, 1.0), "VAS": (1.5, 0.5), "RF": (3.5, 4.0), "HAMS": (1.5, 1.0),
+    "GRA": (4.0, 2.5), "TFL": (4.0, 1.5), "SAR": (1.0, 1.5), "GMAXL": (9.5, 4.0),
+    "GMAXM": (4.5, 2.0), "GMEDA": (1.5, 1.0), "GMEDP": (1.5, 1.0), "ADM": (3.0, 2.5),
+    "ADLB": (2.0, 1.5), "ILPSO": (3.0, 1.5), "PECT": (0.5, 0.5), "PIRI": (0.5, 0.5),
+    "ERCSPN": (0.5, 0.5), "INTOBL": (0.5, 0.5), "EXTOBL": (0.5, 0.5),
+}
 
 
 @cache
@@ -127,7 +137,7 @@ def test_print_agreement_table() -> None:
     rows = comparison()
     print("\nactuator  RMS arm [mm]  max arm [mm]  RMS len [mm]  mean len [mm]  per coord RMS arm")
     for act, r in rows.items():
-        pc = " ".join(f"{c.replace('_angle', '').replace('_r', '')}={v * 1e3:.1f}"
+        pc = " ".join(f"{c.removesuffix('_r').replace('_angle', '')}={v * 1e3:.1f}"
                       for c, v in r["per_coord"].items())
         print(f"{act:8s} {r['rms_arm'] * 1e3:10.1f} {r['max_arm'] * 1e3:13.1f} "
               f"{r['rms_len'] * 1e3:13.1f} {r['mean_len'] * 1e3:13.1f}   {pc}")
@@ -137,7 +147,7 @@ def test_print_agreement_table() -> None:
 def test_agreement_with_gait2392(act: str) -> None:
     """RMS moment-arm and length differences stay within the per-muscle limits."""
     r = comparison()[act]
-    tol_arm, tol_len = TOLERANCE_MM.get(act, DEFAULT_TOL_MM)
+    tol_arm, tol_len = TOLERANCE_MM[act]
     assert r["rms_arm"] * 1e3 <= tol_arm, f"{act}: RMS moment-arm diff {r['rms_arm'] * 1e3:.1f} mm"
     assert r["rms_len"] * 1e3 <= tol_len, f"{act}: RMS length diff {r['rms_len'] * 1e3:.1f} mm"
 
@@ -209,3 +219,23 @@ def test_left_is_mirror_of_right() -> None:
         left = {a: float(d.ten_length[m.tendon(f"{a}_l").id]) for a in acts}
         for a in acts:
             assert left[a] == pytest.approx(right[a], abs=1e-9), a
+
+
+def test_lengths_continuous_on_random_paths() -> None:
+    """No length jump along straight lines in joint space from the squat posture to random
+    postures (all coordinates move at once), 200 steps each."""
+    ref = reference()
+    m = model()
+    d = mujoco.MjData(m)
+    squat = {k: v for k, v in ref["bases"]["squat"].items()}
+    squat.update({_side_name(k, "l"): v for k, v in ref["bases"]["squat"].items()
+                  if k.endswith("_r")})
+    for target in _random_postures(10, seed=11):
+        lengths = []
+        for t in np.linspace(0.0, 1.0, 201):
+            deg = {k: (1 - t) * squat.get(k, 0.0) + t * target[k] for k in target}
+            set_posture(m, d, deg)
+            lengths.append(np.array(d.ten_length))
+        dl = np.abs(np.diff(np.array(lengths), axis=0))
+        d2 = np.abs(np.diff(np.array(lengths), 2, axis=0))
+        assert dl.max() < 2e-3 and d2.max() < 3e-4, (dl.max(), d2.max())
