@@ -8,36 +8,40 @@ rtol 1e-8 and per-state atol: x = [qpos(23), qvel(23), a(54), F(54)], with
 The ground springs' horizontal anchors are held fixed, which makes it an ODE; that equals the
 model's sliding anchors exactly while no loaded spring reaches |F_h| = 0.7 F_y. The check is
 done along the reference: every spring that reaches the friction limit must carry less than
-``MAX_FY_AT_LIMIT`` newtons (in the squat the toe springs hang 39 mm above the floor, carry
-~1e-17 N and slide freely; their clipped force is negligible either way).
+``MAX_FY_AT_LIMIT`` newtons (a spring that hangs above the floor slides freely, but its
+clipped force is negligible either way). In this case none reaches the limit.
 
-The motion: the static squat (``msk_model.posture.equilibrium_state``), the extensors and
-PECT (tendon slack length 1 mm, the stiffest tendon) ramped up linearly over 0.1 s, the left
-side at 90 % of the right so the motion is three-dimensional. The body rises ~12 cm in 0.3 s,
+The motion: the static squat (``msk_model.posture.equilibrium_state``), the extensors,
+PECT (tendon slack length 1 mm, the stiffest tendon) and FDH (which keeps the loaded toes
+from sliding) ramped up linearly over 0.1 s, the left side at 90 % of the right so the
+motion is three-dimensional. The body rises ~12 cm in 0.3 s,
 forces reach ~2.5 kN, the feet stay planted.
 
-Run: ``PYTHONPATH=model .venv/bin/python benchmarks/integrator_accuracy.py [--json]``.
+Stability: the fastest explicitly integrated rate (the ground dampers on the toes) and the
+eigenvalues of one linearized step, standing and in the squat, plus 0.3 s runs.
+
+Run: ``PYTHONPATH=model .venv/bin/python benchmarks/integrator_accuracy.py [--json]
+[--check-reference]`` (~20 s on 2 cores). See docs/decisions/0006-integrator.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import mujoco
 import numpy as np
-from scipy.integrate import solve_ivp
-
 from msk_model import native
 from msk_model.model import JumpModel, load_model
 from msk_model.options import ModelOptions
-from msk_model.simulate import Excitations, SimStatus, simulate
+from msk_model.simulate import SAVE_EXTRA, Excitations, SimStatus, simulate
+from scipy.integrate import solve_ivp
 
-NQ = 23
 JOINTS = slice(6, 23)  # the 17 joint coordinates (lumbar, hips, knees, ankles, ...)
 PELVIS_POS = slice(0, 3)
 PELVIS_ROT = slice(3, 6)
@@ -47,6 +51,7 @@ PUSH: dict[str, float] = {"VAS": 0.5, "GMAXL": 0.4, "GMAXM": 0.45, "SOL": 0.25, 
                           "HAMS": 0.2, "ERCSPN": 0.4, "PECT": 0.6, "DFIN": 0.1, "FDH": 0.3}
 LEFT_SCALE = 0.9
 T_RAMP = 0.1
+STABILITY_DTS = (1.25e-4, 1.5e-4, 1.6e-4, 1.7e-4)
 
 
 # ------------------------------------------------------------------ the case
@@ -217,7 +222,7 @@ def reference(model: JumpModel, state0: np.ndarray, excitations: Excitations,
     out = np.zeros((t_eval.size, x.size))
     max_fy = 0.0
     t0 = time.perf_counter()
-    for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+    for lo, hi in itertools.pairwise(cuts):
         sol = solve_ivp(rhs, (lo, hi), x, method=method, rtol=rtol, atol=atol_v,
                         dense_output=True)
         if not sol.success:
@@ -246,13 +251,12 @@ class FixedStep:
     wall_s: float
     status: str
     anchor_drift_mm: float  # largest horizontal anchor slide of any spring
-    extras: dict[str, Any] = field(default_factory=dict)
 
 
 def fixed_step(options: ModelOptions, state0: np.ndarray, excitations: Excitations,
                t_eval: np.ndarray) -> FixedStep:
     """Run ``msk_model.simulate.simulate`` (the compiled semi-implicit Euler) and sample
-    it at ``t_eval`` (which must be multiples of the timestep)."""
+    it at ``t_eval`` (NaN past a divergence)."""
     model = load_model(options)
     t_end = float(t_eval[-1])
     # liftoff_min_t beyond t_end: we compare the whole interval
@@ -261,17 +265,20 @@ def fixed_step(options: ModelOptions, state0: np.ndarray, excitations: Excitatio
                   liftoff_min_t=2.0 * t_end, save_times=np.array([t_end]))
     wall = time.perf_counter() - t0
     nq = model.mj.nq
-    idx = [int(np.argmin(np.abs(tr.time - t))) for t in t_eval]
-    ok = tr.result.status is SimStatus.T_END
-    x = np.full((t_eval.size, 2 * nq + 2 * model.nmuscle), np.nan)
-    for k, i in enumerate(idx):
-        if ok or abs(tr.time[i] - t_eval[k]) < 0.5 * options.timestep:
-            x[k] = np.concatenate([tr.q[i], tr.qdot[i], tr.activation[i], tr.force[i]])
+    frames = np.hstack([tr.q, tr.qdot, tr.activation, tr.force])
+    x = np.full((t_eval.size, frames.shape[1]), np.nan)
+    if tr.result.status is SimStatus.DIVERGED:
+        ok = t_eval < tr.time[-1]
+    else:  # the run ends within dt/2 of t_end
+        ok = np.ones(t_eval.size, dtype=bool)
+    for j in range(frames.shape[1]):  # linear between steps: exact on the step grid
+        x[ok, j] = np.interp(t_eval[ok], tr.time, frames[:, j])
     drift = np.nan
     saved = tr.result.saved_states
     if saved is not None and len(saved):
-        g = 1 + 2 * nq + model.ground_act_adr
-        drift = 1000 * float(np.max(np.abs(saved[-1, g: g + 20] - state0[g - 1: g + 19])))
+        g = 2 * nq + model.ground_act_adr  # anchors in the state
+        drift = 1000 * float(np.max(np.abs(saved[-1, SAVE_EXTRA + g: SAVE_EXTRA + g + 20]
+                                           - state0[g: g + 20])))
     return FixedStep(dt=options.timestep, t=t_eval, x=x, wall_s=wall,
                      status=tr.result.message, anchor_drift_mm=drift)
 
@@ -300,24 +307,40 @@ def errors(model: JumpModel, ref_x: np.ndarray, x: np.ndarray) -> dict[str, np.n
 # ---------------------------------------------------------------- stability
 
 
-def stability(options: ModelOptions, state: np.ndarray, u: np.ndarray) -> dict[str, float]:
+def settled(options: ModelOptions, state: np.ndarray, u: np.ndarray, t: float = 0.002
+            ) -> np.ndarray:
+    """``state`` after ``t`` seconds at a fine timestep: muscles whose start force is not a
+    rest point of eq. 6 (see ``docs/decisions/0006-integrator.md``) settle within ~1 ms, so
+    a linearization there shows the integrator, not that transient."""
+    model = load_model(replace(options, timestep=1e-5))
+    tr = simulate(model, Excitations.constant(u), state, t_end=t, record_every=0,
+                  liftoff_min_t=2.0 * t, save_times=np.array([t]))
+    saved = tr.result.saved_states
+    if saved is None or not len(saved):
+        raise RuntimeError(f"settling failed: {tr.result.message}")
+    return np.array(saved[-1, SAVE_EXTRA:])
+
+
+def stability(options: ModelOptions, state: np.ndarray, u: np.ndarray) -> dict[str, Any]:
     """Linear stability of one step at ``state`` under controls ``u``: the spectral radius
-    of the step map (``mjd_transitionFD``), its most negative real eigenvalue (a
-    step-to-step sign flip: a numerical mode), and the fastest explicit damping rate
-    -eig(d qacc / d qvel) with the explicit-damping bound 2 / rate on the timestep."""
+    of the step map (``mjd_transitionFD``), its most negative real eigenvalue (< -1: a
+    growing step-to-step sign flip, a numerical mode), and the fastest explicitly
+    integrated damping rate -eig(d qacc / d qvel) with its bound 2 / rate on the timestep
+    (MuJoCo's Euler treats only joint damping implicitly; the ground dampers are
+    explicit)."""
     model = load_model(options)
     mj = model.mj
     d = mujoco.MjData(mj)
     nq, nv = mj.nq, mj.nv
-    d.qpos[:] = state[:nq]
-    d.qvel[:] = state[nq: nq + nv]
-    d.act[:] = state[nq + nv:]
-    d.ctrl[: model.nmuscle] = u
-    mujoco.mj_forward(mj, d)
-    nx = 2 * nv + mj.na
-    A = np.zeros((nx, nx))
-    mujoco.mjd_transitionFD(mj, d, 1e-7, 1, A, None, None, None)
-    z = np.linalg.eigvals(A)
+
+    def load() -> None:
+        d.qpos[:] = state[:nq]
+        d.qvel[:] = state[nq: nq + nv]
+        d.act[:] = state[nq + nv:]
+        d.ctrl[: model.nmuscle] = u
+        mujoco.mj_forward(mj, d)
+
+    load()
     qacc0 = d.qacc.copy()
     J = np.zeros((nv, nv))
     h = 1e-6
@@ -326,36 +349,60 @@ def stability(options: ModelOptions, state: np.ndarray, u: np.ndarray) -> dict[s
         mujoco.mj_forward(mj, d)
         J[:, j] = (d.qacc - qacc0) / h
         d.qvel[j] -= h
-    rate = float(-np.min(np.linalg.eigvals(J).real))
+    ev = np.linalg.eig(J)
+    k = int(np.argmin(ev.eigenvalues.real))
+    rate = float(-ev.eigenvalues[k].real)
+    dof = model.coordinates[int(np.argmax(np.abs(ev.eigenvectors[:, k])))]
+    load()
+    nx = 2 * nv + mj.na
+    A = np.zeros((nx, nx))
+    mujoco.mjd_transitionFD(mj, d, 1e-7, 1, A, None, None, None)
+    z = np.linalg.eigvals(A)
     return {"dt": options.timestep, "spectral_radius": float(np.max(np.abs(z))),
             "most_negative_eig": float(np.min(z.real)), "damping_rate": rate,
+            "damping_dof": dof,
             "explicit_dt_bound": 2.0 / rate if rate > 0 else float("inf")}
 
 
-def survives(options: ModelOptions, state: np.ndarray, u: np.ndarray, t_end: float = 0.3
-             ) -> str:
-    """Status message of a ``t_end`` simulation under constant controls ``u``."""
+def survives(options: ModelOptions, state: np.ndarray, excitations: Excitations,
+             t_end: float = 0.3) -> str:
+    """Status message of a ``t_end`` simulation (lift-off not declared)."""
     model = load_model(options)
-    tr = simulate(model, Excitations.constant(u), state, t_end=t_end, record_every=0,
+    tr = simulate(model, excitations, state, t_end=t_end, record_every=0,
                   liftoff_min_t=2.0 * t_end)
     return tr.result.message
+
+
+def tiptoe_excitations(model: JumpModel) -> Excitations:
+    """From standing, plantarflexors to 1 and FDH to 0.5 over 50 ms: the heels lift
+    and the toes carry the body."""
+    u0 = np.full(model.nmuscle, 0.01)
+    u1 = u0.copy()
+    for j, name in enumerate(model.muscle_names):
+        u1[j] = {"SOL": 1.0, "GAS": 1.0, "FDH": 0.5}.get(name[:-2], 0.01)
+    return Excitations(np.array([0.0, 0.05]), np.vstack([u0, u1]))
 
 
 # --------------------------------------------------------------------- main
 
 
 def run(t_end: float = 0.3, factors: tuple[float, ...] = (0.5, 1.0, 2.0),
-        extra_dts: tuple[float, ...] = (), n_times: int = 6, rtol: float = 1e-8
-        ) -> dict[str, Any]:
+        extra_dts: tuple[float, ...] = (1.5e-4, 1.7e-4), n_times: int = 6, rtol: float = 1e-8,
+        check_reference: bool = False) -> dict[str, Any]:
     """Everything the report needs, as plain data."""
     base = ModelOptions()
     model = load_model(base)
     state0 = squat_state(model)
     exc = push_excitations(model, state0)
     dts = sorted({base.timestep * f for f in factors} | set(extra_dts))
-    # comparison times on a grid every timestep divides
     t_eval = np.round(np.linspace(t_end / n_times, t_end, n_times), 10)
-    ref = reference(model, state0, exc, t_eval, rtol=rtol)
+    ref = reference(model, state0, exc, t_eval, rtol=rtol, atol=0.1 * rtol)
+    ref_check = None
+    if check_reference:  # the reference's own error: against one at a tenth of the tolerance
+        fine = reference(model, state0, exc, t_eval, rtol=0.1 * rtol, atol=0.01 * rtol)
+        ref_check = {"rtol": 0.1 * rtol, "wall_s": fine.wall_s,
+                     "max_over_t": {k: float(np.max(v))
+                                    for k, v in errors(model, fine.x, ref.x).items()}}
     rows = []
     for dt in dts:
         fs = fixed_step(replace(base, timestep=dt), state0, exc, t_eval)
@@ -366,17 +413,28 @@ def run(t_end: float = 0.3, factors: tuple[float, ...] = (0.5, 1.0, 2.0),
                      "max_over_t": {k: float(np.nanmax(v)) if np.any(np.isfinite(v))
                                     else float("nan") for k, v in e.items()},
                      "per_time": {k: [float(y) for y in v] for k, v in e.items()}})
-    # stability where the toes are loaded (standing) and in the squat
+    # stability: standing (toes loaded), the squat, and rising onto the toes
     stand = standing_state(model)
     u_stand = np.full(model.nmuscle, 0.01)
     u_squat = exc.values[0]
+    stand_s = settled(base, stand, u_stand)
+    squat_s = settled(base, state0, u_squat)
+    tiptoe = tiptoe_excitations(model)
     stab = []
-    for dt in sorted({*dts, 1.5e-4, 1.6e-4, 1.7e-4}):
+    for dt in sorted({*dts, *STABILITY_DTS}):
         opt = replace(base, timestep=dt)
-        stab.append({**stability(opt, stand, u_stand), "posture": "standing",
-                     "sim_0p3s": survives(opt, stand, u_stand)})
-        stab.append({**stability(opt, state0, u_squat), "posture": "squat",
-                     "sim_0p3s": survives(opt, state0, u_squat)})
+        stab.append({**stability(opt, stand_s, u_stand), "posture": "standing",
+                     "at_rest_0p3s": survives(opt, stand, Excitations.constant(u_stand)),
+                     "moving_0p3s": survives(opt, stand, tiptoe)})
+        stab.append({**stability(opt, squat_s, u_squat), "posture": "squat",
+                     "at_rest_0p3s": survives(opt, state0, Excitations.constant(u_squat)),
+                     "moving_0p3s": survives(opt, state0, exc)})
+    # the explicit force update at the default timestep, for contrast
+    fs = fixed_step(replace(base, implicit_force=False), state0, exc, t_eval)
+    e = errors(model, ref.x, fs.x)
+    explicit = {"dt": base.timestep, "status": fs.status,
+                "max_over_t": {k: float(np.nanmax(v)) if np.any(np.isfinite(v))
+                               else float("nan") for k, v in e.items()}}
     return {
         "case": {"t_end": t_end, "t_eval": [float(t) for t in t_eval], "push": PUSH,
                  "left_scale": LEFT_SCALE, "t_ramp": T_RAMP,
@@ -384,10 +442,12 @@ def run(t_end: float = 0.3, factors: tuple[float, ...] = (0.5, 1.0, 2.0),
                  "max_force_N": float(np.max(ref.x[:, -model.nmuscle:]))},
         "reference": {"method": ref.method, "rtol": ref.rtol, "nfev": ref.nfev,
                       "wall_s": ref.wall_s, "max_fy_at_friction_limit_N": ref.max_fy_at_limit,
-                      "anchors_fixed_ok": ref.max_fy_at_limit < MAX_FY_AT_LIMIT},
+                      "anchors_fixed_ok": ref.max_fy_at_limit < MAX_FY_AT_LIMIT,
+                      "self_check": ref_check},
         "default_dt": base.timestep,
         "rows": rows,
         "stability": stab,
+        "explicit_force_update": explicit,
     }
 
 
@@ -396,6 +456,10 @@ def _table(res: dict[str, Any]) -> str:
              f"{res['reference']['nfev']} evaluations, {res['reference']['wall_s']:.1f} s; "
              f"largest load on a spring at the friction limit "
              f"{res['reference']['max_fy_at_friction_limit_N']:.3g} N",
+             *([f"reference error (against rtol {res['reference']['self_check']['rtol']:g}): "
+                + ", ".join(f"{k} {v:.1e}" for k, v in
+                            res["reference"]["self_check"]["max_over_t"].items())]
+               if res["reference"]["self_check"] else []),
              f"motion: pelvis rises {100 * res['case']['pelvis_rise_m']:.1f} cm, "
              f"peak force {res['case']['max_force_N']:.0f} N",
              "", f"errors at t = {res['case']['t_end']} s (max over the comparison times "
@@ -413,15 +477,33 @@ def _table(res: dict[str, Any]) -> str:
                      f"{cell('joint_deg', '.4f', 16)} {cell('pelvis_rot_deg', '.4f', 16)} "
                      f"{cell('force_N', '.3f', 16)} {cell('force_rel_f0', '.2e', 18)} "
                      f"{cell('pect_force_N', '.3f', 14)} {r['wall_s']:7.3f}  {r['status']}")
-    lines += ["", "stability (one step's linearization; sign-flip modes have eig < -1 when "
-              "unstable)",
-              f"{'posture':>9} {'dt [s]':>9} {'radius':>8} {'min eig':>8} {'damp rate':>10} "
-              f"{'2/rate':>9}  0.3 s simulation"]
+    x = res["explicit_force_update"]
+    lines += ["", f"explicit force update (implicit_force=False) at dt {x['dt']:.2e}: "
+              f"pelvis {x['max_over_t']['pelvis_mm']:.3f} mm, joints "
+              f"{x['max_over_t']['joint_deg']:.3f} deg, forces {x['max_over_t']['force_N']:.1f}"
+              f" N (PECT {x['max_over_t']['pect_force_N']:.1f} N); {x['status']}"]
+    lines += ["", "stability: one step linearized after 2 ms of settling; 'min eig' < -1 is a "
+              "growing step-to-step sign flip",
+              f"{'posture':>9} {'dt [s]':>9} {'radius':>7} {'min eig':>8} {'damp rate':>10} "
+              f"{'2/rate':>9} {'(dof)':>12}  0.3 s at rest | moving (standing: onto the toes;"
+              " squat: the push)"]
     for s in res["stability"]:
-        lines.append(f"{s['posture']:>9} {s['dt']:9.2e} {s['spectral_radius']:8.4f} "
+        lines.append(f"{s['posture']:>9} {s['dt']:9.2e} {s['spectral_radius']:7.4f} "
                      f"{s['most_negative_eig']:8.3f} {s['damping_rate']:10.0f} "
-                     f"{s['explicit_dt_bound']:9.2e}  {s['sim_0p3s']}")
+                     f"{s['explicit_dt_bound']:9.2e} {s['damping_dof']:>12}  "
+                     f"{s['at_rest_0p3s']} | {s['moving_0p3s']}")
     return "\n".join(lines)
+
+
+def _finite(obj: Any) -> Any:
+    """NaN and infinity (diverged runs) as null, so that the JSON is strict."""
+    if isinstance(obj, float):
+        return obj if np.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_finite(v) for v in obj]
+    return obj
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -430,11 +512,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--t-end", type=float, default=0.3)
     ap.add_argument("--factors", type=float, nargs="+", default=[0.5, 1.0, 2.0],
                     help="timesteps as multiples of the default")
-    ap.add_argument("--dt", type=float, nargs="*", default=[], help="extra timesteps, s")
-    ap.add_argument("--rtol", type=float, default=1e-8)
+    ap.add_argument("--dt", type=float, nargs="*", default=[1.5e-4, 1.7e-4],
+                    help="extra timesteps, s")
+    ap.add_argument("--rtol", type=float, default=1e-8, help="reference rtol (atol rtol/10)")
+    ap.add_argument("--check-reference", action="store_true",
+                    help="also integrate the reference at rtol/10 and report the difference")
     args = ap.parse_args(argv)
-    res = run(args.t_end, tuple(args.factors), tuple(args.dt), rtol=args.rtol)
-    print(json.dumps(res, indent=1) if args.json else _table(res))
+    res = run(args.t_end, tuple(args.factors), tuple(args.dt), rtol=args.rtol,
+              check_reference=args.check_reference)
+    print(json.dumps(_finite(res), indent=1) if args.json else _table(res))
     return 0
 
 

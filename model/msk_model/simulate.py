@@ -21,6 +21,7 @@ from msk_model import native
 from msk_model.model import JumpModel, ModelError
 
 G = 9.81
+SAVE_EXTRA = 3  # MSK_SAVE_EXTRA in csrc/msk_core.h
 
 
 class SimStatus(StrEnum):
@@ -87,7 +88,9 @@ class SimResult:
     com_vy: float
     penalty_integral: float
     peak_vgrf: float
-    saved_states: np.ndarray | None = None  # (nsave, 1 + nstate): time, state
+    # (nsave, SAVE_EXTRA + nstate): time, penalty integral so far, peak vertical
+    # ground force so far, then the integration state at that time
+    saved_states: np.ndarray | None = None
 
     def ballistic_height(self) -> float:
         """Eq. 10: the peak height the centre of mass reaches after t_final."""
@@ -194,7 +197,7 @@ def simulate(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
     recsize = lib.msk_record_size(native.address(model.mj))
     rec = np.zeros((max_rec, recsize))
     save_t = np.ascontiguousarray(save_times if save_times is not None else [], dtype=np.float64)
-    saved = np.zeros((max(save_t.size, 1), 1 + model.nstate))
+    saved = np.zeros((max(save_t.size, 1), SAVE_EXTRA + model.nstate))
     opt = _options(model, excitations.times, t_end, record_every=record_every, max_rec=max_rec,
                    save_t=save_t, liftoff_min_t=liftoff_min_t)
     data = mujoco.MjData(model.mj)
@@ -259,7 +262,7 @@ class BatchSimulator:
         t0a = np.ascontiguousarray(np.zeros(nsim) if t0 is None else t0, dtype=np.float64)
         save_t = np.ascontiguousarray(save_times if save_times is not None else [],
                                       dtype=np.float64)
-        saved = np.zeros((nsim, max(save_t.size, 1), 1 + self.model.nstate))
+        saved = np.zeros((nsim, max(save_t.size, 1), SAVE_EXTRA + self.model.nstate))
         opt = _options(self.model, node_t, t_end, record_every=0, max_rec=0, save_t=save_t,
                        liftoff_min_t=liftoff_min_t)
         res = (native.MskResult * nsim)()

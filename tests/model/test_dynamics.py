@@ -216,3 +216,14 @@ def test_slack_lengths_are_table_iii_unless_incompatible_with_the_path(
             assert lm.value / muscles.params(name).l0 == pytest.approx(1.0, abs=1e-6)
         else:
             assert lst == pytest.approx(muscles.params(name).lst, abs=1e-12), name
+
+
+def test_bounded_step_to_step_oscillation_is_reported_as_divergence() -> None:
+    """Past the toes' explicit-damping limit (about 1.65e-4 s) the motion chatters
+    without blowing up; the run must still say it diverged, and name the cure."""
+    m = load_model(ModelOptions(timestep=1.7e-4))
+    eq = equilibrium(m)
+    tr = simulate(m, Excitations.constant(eq.activations), eq.state, t_end=0.3,
+                  record_every=0, liftoff_min_t=1.0)
+    assert tr.result.status is SimStatus.DIVERGED
+    assert "oscillation" in tr.result.message and "timestep" in tr.result.message

@@ -150,7 +150,9 @@ MSK_API double msk_isometric_force(const mjModel* m, int id, double a, double lm
     double lm, ca;
     msk_fiber_state(m, id, F, lmt, &lm, &ca);
     double ln = lm / l0;
-    double r = F - ca * f0 * (a * msk_fl(m, ln) + msk_fpe(m, ln));
+    double afl = a * msk_fl(m, ln);
+    if (afl < 1e-3) afl = 1e-3; /* the floor force_rate applies, so this is a rest point */
+    double r = F - ca * f0 * (afl + msk_fpe(m, ln));
     if (r > 0.0) hi = F; else lo = F;
   }
   return 0.5 * (lo + hi);
@@ -358,37 +360,46 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
   int isave = 0;
   while (isave < opt->nsave && opt->save_t[isave] < t0 - 1e-12) isave++;
 
+  /* step-to-step oscillation detector: an explicit-damping instability shows as
+   * a velocity whose increment flips sign every step with growing size */
+  double prev_v[MSK_MAX_NV], prev_dv[MSK_MAX_NV];
+  int flips[MSK_MAX_NV];
+  int nv = m->nv < MSK_MAX_NV ? m->nv : MSK_MAX_NV;
+  for (int i = 0; i < nv; i++) { prev_v[i] = d->qvel[i]; prev_dv[i] = 0.0; flips[i] = 0; }
+
   for (int step = 0;; step++) {
     /* positions and velocities at time t, with ground and ligament forces */
     set_controls(m, d, node_u, opt, nmus, mus0);
     mj_step1(m, d);
-    mj_subtreeVel(m, d);
     double fy = d->userdata[MSK_U_FY];
     if (fy > res->peak_fy) res->peak_fy = fy;
 
     if (saved && isave < opt->nsave && d->time >= opt->save_t[isave] - 1e-12) {
-      double* row = saved + (size_t)isave * (1 + nstate);
+      double* row = saved + (size_t)isave * (MSK_SAVE_EXTRA + nstate);
       row[0] = d->time;
-      memcpy(row + 1, d->qpos, sizeof(double) * m->nq);
-      memcpy(row + 1 + m->nq, d->qvel, sizeof(double) * m->nv);
-      memcpy(row + 1 + m->nq + m->nv, d->act, sizeof(double) * m->na);
+      row[1] = res->penalty_integral;
+      row[2] = res->peak_fy;
+      memcpy(row + MSK_SAVE_EXTRA, d->qpos, sizeof(double) * m->nq);
+      memcpy(row + MSK_SAVE_EXTRA + m->nq, d->qvel, sizeof(double) * m->nv);
+      memcpy(row + MSK_SAVE_EXTRA + m->nq + m->nv, d->act, sizeof(double) * m->na);
       isave++;
       res->nsaved = isave;
     }
-    if (rec && opt->record_every > 0 && step % opt->record_every == 0 && res->nrec < opt->max_rec)
-      record_frame(m, d, rec + (size_t)(res->nrec++) * recsize, nmus, mus0);
+    int recording = rec && opt->record_every > 0 && step % opt->record_every == 0 &&
+                    res->nrec < opt->max_rec;
+    int ending = d->time >= opt->t_end - 0.5 * dt || step >= opt->max_steps;
+    int candidate = d->time >= opt->liftoff_min_t && fy < fy_liftoff;
+    if (recording || ending || candidate) mj_subtreeVel(m, d); /* only when needed */
+    if (recording) record_frame(m, d, rec + (size_t)(res->nrec++) * recsize, nmus, mus0);
 
-    res->com_y = d->subtree_com[4];
-    res->com_vy = d->subtree_linvel[4];
     res->t_final = d->time;
     res->steps = step;
-
-    if (d->time >= opt->liftoff_min_t && fy < fy_liftoff && res->com_vy > 0.0) {
+    if (candidate && d->subtree_linvel[4] > 0.0) {
       res->status = MSK_ST_LIFTOFF;
       snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s", d->time);
       break;
     }
-    if (d->time >= opt->t_end - 0.5 * dt || step >= opt->max_steps) {
+    if (ending) {
       res->status = MSK_ST_TEND;
       snprintf(res->message, sizeof(res->message), "time limit t = %.4f s", d->time);
       break;
@@ -397,16 +408,36 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
     res->penalty_integral += d->userdata[MSK_U_LIGSQ] * dt;
     mj_step2(m, d);
 
-    if (d->warning[mjWARN_BADQACC].number > 0 || !finite_state(m, d)) {
+    int bad = d->warning[mjWARN_BADQACC].number > 0 || !finite_state(m, d);
+    int chatter_dof = -1;
+    for (int i = 0; i < nv && !bad; i++) {
+      double dv = d->qvel[i] - prev_v[i];
+      if (dv * prev_dv[i] < 0.0 && fabs(dv) > MSK_CHATTER_DV && fabs(dv) >= fabs(prev_dv[i]))
+        flips[i]++;
+      else
+        flips[i] = 0;
+      if (flips[i] >= MSK_CHATTER_STEPS) chatter_dof = i;
+      prev_dv[i] = dv;
+      prev_v[i] = d->qvel[i];
+    }
+    if (bad || chatter_dof >= 0) {
       res->status = MSK_ST_DIVERGED;
       res->diverged_step = step;
       res->t_final = d->time;
-      snprintf(res->message, sizeof(res->message),
-               "simulation diverged at t = %.4f s (step %d)%s", d->time, step,
-               d->warning[mjWARN_BADQACC].number > 0 ? ": MuJoCo reported bad accelerations" : "");
+      if (chatter_dof >= 0)
+        snprintf(res->message, sizeof(res->message),
+                 "simulation diverged at t = %.4f s (step %d): growing step-to-step "
+                 "oscillation of dof %d; reduce the timestep", d->time, step, chatter_dof);
+      else
+        snprintf(res->message, sizeof(res->message),
+                 "simulation diverged at t = %.4f s (step %d)%s", d->time, step,
+                 d->warning[mjWARN_BADQACC].number > 0 ? ": MuJoCo reported bad accelerations"
+                                                      : "");
       break;
     }
   }
+  res->com_y = d->subtree_com[4];
+  res->com_vy = d->subtree_linvel[4];
   if (rec && opt->record_every > 0 && res->nrec < opt->max_rec && res->status != MSK_ST_DIVERGED &&
       (res->nrec == 0 || rec[(size_t)(res->nrec - 1) * recsize] < d->time))
     record_frame(m, d, rec + (size_t)(res->nrec++) * recsize, nmus, mus0);
@@ -432,7 +463,7 @@ static void* batch_worker(void* arg) {
   int nstate = m->nq + m->nv + m->na;
   int nmus = (int)core(m)[MSK_C_NMUSCLE];
   size_t nu_stride = (size_t)job->opt->nnode * nmus;
-  size_t save_stride = (size_t)job->opt->nsave * (1 + nstate);
+  size_t save_stride = (size_t)job->opt->nsave * (MSK_SAVE_EXTRA + nstate);
   for (;;) {
     pthread_mutex_lock(job->lock);
     int i = (*job->next)++;

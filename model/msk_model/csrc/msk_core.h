@@ -53,6 +53,14 @@
 #define MSK_P_AMIN 8
 #define MSK_P_IMPLICIT 9
 
+/* saved state rows: time, penalty integral so far, peak vertical force so far, state */
+#define MSK_SAVE_EXTRA 3
+#define MSK_MAX_NV 64
+/* divergence by step-to-step oscillation: this many consecutive growing sign flips of a
+ * velocity increment larger than MSK_CHATTER_DV (rad/s or m/s) */
+#define MSK_CHATTER_STEPS 12
+#define MSK_CHATTER_DV 0.05
+
 /* rollout status */
 #define MSK_ST_RUNNING 0
 #define MSK_ST_LIFTOFF 1
