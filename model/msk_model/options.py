@@ -23,7 +23,7 @@ class MuscleCurves:
 class ModelOptions:
     """Options of the musculoskeletal model. Defaults are the paper's values."""
 
-    timestep: float = 1.0e-4  # s; semi-implicit Euler (docs/decisions/0006-integrator.md)
+    timestep: float = 2.0e-4  # s; semi-implicit Euler (docs/decisions/0006-integrator.md)
     tau_rise: float = 0.022  # s, eq. 7
     tau_fall: float = 0.200  # s, eq. 7
     a_min: float = 0.01  # lower bound of activation, eq. 6
@@ -36,6 +36,7 @@ class ModelOptions:
     ligaments: bool = True
     muscles: bool = True  # False: muscles transmit no force (their states still evolve)
     implicit_force: bool = True  # linearly implicit update of the stiff force state
+    implicit_ground_damping: bool = True  # backward-Euler response of the ground dampers
     liftoff_force: float = 1.0  # N; the feet bear no load below this total vertical force
     adjust_incompatible_slack: bool = True  # see model.slack_adjustments
     exp_clamp: float = 40.0  # largest exponent evaluated by eqs. 1 and 4

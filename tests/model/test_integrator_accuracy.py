@@ -74,13 +74,14 @@ def test_default_timestep_matches_the_reference(case: dict[str, Any], model: Jum
     assert "time limit" in run.status
     e = case["errs"][1.0]
     print({k: float(np.max(v)) for k, v in e.items()})
-    assert np.max(e["pelvis_mm"]) < 0.1
-    assert np.max(e["joint_deg"]) < 0.07
-    assert np.max(e["pelvis_rot_deg"]) < 0.06
-    assert np.max(e["force_N"]) < 1.5
-    assert np.max(e["force_rel_f0"]) < 7e-4
-    assert np.max(e["pect_force_N"]) < 0.25
-    assert np.max(e["activation"]) < 1e-3
+    # measured at dt = 2e-4 s: 0.086 mm, 0.063 deg, 0.052 deg, 1.50 N, 6.6e-4 F0, 0.20 N
+    assert np.max(e["pelvis_mm"]) < 0.2
+    assert np.max(e["joint_deg"]) < 0.13
+    assert np.max(e["pelvis_rot_deg"]) < 0.11
+    assert np.max(e["force_N"]) < 3.0
+    assert np.max(e["force_rel_f0"]) < 1.4e-3
+    assert np.max(e["pect_force_N"]) < 0.4
+    assert np.max(e["activation"]) < 2e-3
 
 
 def test_errors_halve_with_the_timestep(case: dict[str, Any]) -> None:
@@ -95,26 +96,33 @@ def test_errors_halve_with_the_timestep(case: dict[str, Any]) -> None:
 @pytest.mark.parametrize("posture", ["standing", "squat"])
 def test_default_timestep_resolves_the_toe_ground_damping(model: JumpModel, posture: str
                                                           ) -> None:
-    """The ground dampers (1000 N s/m) act explicitly on the 0.2 kg toes: the fastest
-    explicit damping rate (~1.2e4 /s about the mtp joint) bounds a stable step at 2/rate
-    (~1.7e-4 s; 2e-4 s diverges within 130 steps). The default keeps 25 % margin."""
+    """The ground dampers (1000 N s/m) on the 0.2 kg toes have a damping rate of
+    ~1.2e4 /s about the mtp joint: integrated explicitly they bound a stable step at
+    2/rate (~1.7e-4 s; the default 2e-4 s would flip sign and grow every step). The
+    core integrates them implicitly, so at the default step every mode decays."""
     state = ia.standing_state(model) if posture == "standing" else ia.squat_state(model)
     u = (np.full(model.nmuscle, 0.01) if posture == "standing"
          else state[model.mj.nq + model.mj.nv + model.muscle_act_adr])
     s = ia.stability(model.options, ia.settled(model.options, state, u), u)
-    assert model.options.timestep * s["damping_rate"] < 1.5, s
     assert s["most_negative_eig"] > -0.5, s  # step-to-step sign flips decay fast
+    explicit = replace(model.options, implicit_ground_damping=False)
+    load_model(explicit)
+    e = ia.stability(explicit, ia.settled(explicit, state, u), u)
+    assert e["most_negative_eig"] < -1.0, e  # why the dampers must be implicit
 
 
 def test_explicit_force_update_cannot_carry_the_stiff_tendon(case: dict[str, Any],
                                                              model: JumpModel) -> None:
     """Why the force update is linearly implicit: explicitly, PECT (dF/dF ~ -1e6 /s)
-    chatters by ~1 kN at the default step."""
-    opts = replace(model.options, implicit_force=False)
+    chatters by ~1 kN at 1e-4 s, and the run diverges at the default 2e-4 s."""
+    opts = replace(model.options, implicit_force=False, timestep=1e-4)
     load_model(opts)
     run = ia.fixed_step(opts, case["state0"], case["exc"], T_EVAL)
     e = ia.errors(model, case["ref"].x, run.x)
     assert np.nanmax(e["pect_force_N"]) > 100 * np.max(case["errs"][1.0]["pect_force_N"])
+    diverging = replace(model.options, implicit_force=False)
+    load_model(diverging)
+    assert "diverged" in ia.fixed_step(diverging, case["state0"], case["exc"], T_EVAL).status
 
 
 def test_reference_rhs_is_the_models_rhs(model: JumpModel) -> None:
@@ -146,5 +154,6 @@ def test_reference_rhs_is_the_models_rhs(model: JumpModel) -> None:
 
 
 def test_options_default_is_what_was_validated() -> None:
-    assert ModelOptions().timestep == pytest.approx(1e-4)
+    assert ModelOptions().timestep == pytest.approx(2e-4)
     assert ModelOptions().implicit_force
+    assert ModelOptions().implicit_ground_damping

@@ -214,6 +214,13 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
   int nspring = (int)c[MSK_C_NSPRING];
   int gadr = m->actuator_actadr[(int)c[MSK_C_GROUNDACT]];
   double fy_total = 0.0;
+  int implicit = c[MSK_C_IMPLICIT_GROUND] != 0.0;
+  int nv = m->nv;
+  mj_markStack(d);
+  mjtNum* D = implicit ? mj_stackAllocNum(d, nv * nv) : NULL; /* sum J' C J */
+  mjtNum* jac = implicit ? mj_stackAllocNum(d, 3 * nv) : NULL;
+  if (implicit) mju_zero(D, nv * nv);
+  int any_damper = 0;
 
   for (int s = 0; s < nspring; s++) {
     int site = (int)c[MSK_C_SITES + s];
@@ -232,13 +239,32 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
     double fx = -kh * (pos[0] - x0) - ch * v[0];
     double fz = -kh * (pos[2] - z0) - ch * v[2];
     double lim = mu * (fy > 0.0 ? fy : 0.0);
+    double cdir[3] = {ch, cy * gate, ch}; /* damping acting in each direction */
     if (fabs(fx) > lim) {
       fx = copysign(lim, fx);
       x0 = pos[0] + (fx + ch * v[0]) / kh;
+      cdir[0] = 0.0;
     }
     if (fabs(fz) > lim) {
       fz = copysign(lim, fz);
       z0 = pos[2] + (fz + ch * v[2]) / kh;
+      cdir[2] = 0.0;
+    }
+    if (implicit && (cdir[0] > 0.0 || cdir[1] > 0.0 || cdir[2] > 0.0)) {
+      mj_jac(m, d, jac, NULL, pos, body);
+      int nz[MSK_MAX_NV], nnz = 0; /* the dofs of the foot's chain */
+      for (int i = 0; i < nv; i++)
+        if (jac[i] != 0.0 || jac[nv + i] != 0.0 || jac[2 * nv + i] != 0.0) nz[nnz++] = i;
+      for (int r = 0; r < 3; r++) {
+        if (cdir[r] == 0.0) continue;
+        const mjtNum* jr = jac + r * nv;
+        for (int a = 0; a < nnz; a++) {
+          int i = nz[a];
+          double ci = cdir[r] * jr[i];
+          for (int b = 0; b < nnz; b++) D[i * nv + nz[b]] += ci * jr[nz[b]];
+        }
+      }
+      any_damper = 1;
     }
     d->userdata[MSK_U_ANCHOR + 2 * s] = x0;
     d->userdata[MSK_U_ANCHOR + 2 * s + 1] = z0;
@@ -253,6 +279,28 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
     fy_total += fy;
   }
   d->userdata[MSK_U_FY] = fy_total;
+
+  /* The dampers were applied explicitly as -D v. For the stiff coupling of the
+   * 1000 N s/m dampers with the light toes, replace that by the implicit
+   * (backward Euler) damper response -M (M + dt D)^-1 D v, which the
+   * semi-implicit step then turns into the implicitly damped velocity. */
+  if (implicit && any_damper) {
+    double dt = m->opt.timestep;
+    mjtNum* M = mj_stackAllocNum(d, nv * nv);
+    mjtNum* A = mj_stackAllocNum(d, nv * nv);
+    mjtNum* Dv = mj_stackAllocNum(d, nv);
+    mjtNum* x = mj_stackAllocNum(d, nv);
+    mjtNum* fimp = mj_stackAllocNum(d, nv);
+    mj_fullM(m, d, M);
+    for (int i = 0; i < nv * nv; i++) A[i] = M[i] + dt * D[i];
+    mju_mulMatVec(Dv, D, d->qvel, nv, nv);
+    if (mju_cholFactor(A, nv, mjMINVAL) == nv) {
+      mju_cholSolve(x, A, Dv, nv);
+      mju_mulMatVec(fimp, M, x, nv, nv);
+      for (int i = 0; i < nv; i++) d->qfrc_passive[i] += Dv[i] - fimp[i];
+    }
+  }
+  mj_freeStack(d);
 
   /* eq. 4: T = K1 exp(K2 (q - th2)) + K3 exp(K4 (q - th1)) */
   int nlig = (int)c[MSK_C_NLIG];

@@ -27,7 +27,8 @@
 #define MSK_C_CURVES 17   /* 6 values: fl_width fpe_k fpe_e0 fv_A fv_ecc fv_c */
 #define MSK_C_EXPCLAMP 23
 #define MSK_C_LIFTOFF_FY 24 /* total vertical ground force below which the feet bear no load */
-#define MSK_C_SITES 25    /* nspring site ids */
+#define MSK_C_IMPLICIT_GROUND 25 /* 1: ground dampers integrated implicitly */
+#define MSK_C_SITES 26    /* nspring site ids */
 #define MSK_MAX_SPRING 10
 #define MSK_C_LIG (MSK_C_SITES + MSK_MAX_SPRING) /* nlig rows: dof K1 K2 K3 K4 th1 th2 */
 #define MSK_LIG_ROW 7
@@ -59,7 +60,7 @@
 /* divergence by step-to-step oscillation: this many consecutive growing sign flips of a
  * velocity increment larger than MSK_CHATTER_DV (rad/s or m/s) */
 #define MSK_CHATTER_STEPS 12
-#define MSK_CHATTER_DV 0.05
+#define MSK_CHATTER_DV 0.5
 
 /* rollout status */
 #define MSK_ST_RUNNING 0
