@@ -85,7 +85,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     out = {
         "status": res.status.value,
         "message": res.message,
-        "liftoff_time_s": res.t_final if res.status.value == "liftoff" else None,
+        "liftoff_time_s": res.liftoff_time,
         "jump_height_m": res.ballistic_height() - standing_com_height(model),
         "objective_eq10_m": res.ballistic_height(),
         "penalty_eq11": 0.001 * res.penalty_integral,

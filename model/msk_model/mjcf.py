@@ -183,7 +183,8 @@ def _core_numeric(options: ModelOptions, nmuscle: int, site_ids: list[int],
     data += [g.a, g.b, g.y0, g.cy, g.g0, g.ga, g.gb, g.kh, g.ch, g.mu]
     data += [c.fl_width, c.fpe_k, c.fpe_e0, c.fv_a, c.fv_eccentric, c.fv_c]
     data += [options.exp_clamp, options.liftoff_force,
-             1.0 if options.implicit_ground_damping else 0.0]
+             1.0 if options.implicit_ground_damping else 0.0, options.liftoff_stop_force,
+             1.0 if options.ground_can_pull else 0.0]
     data += [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids))
     for dof, cur in lig_dofs:
         data += [float(dof), cur.k1, cur.k2, cur.k3, cur.k4, cur.theta1, cur.theta2]

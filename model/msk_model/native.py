@@ -49,6 +49,7 @@ class MskResult(ctypes.Structure):
         ("status", ctypes.c_int),
         ("steps", ctypes.c_int),
         ("t_final", ctypes.c_double),
+        ("t_liftoff", ctypes.c_double),
         ("com_y", ctypes.c_double),
         ("com_vy", ctypes.c_double),
         ("penalty_integral", ctypes.c_double),

@@ -31,6 +31,7 @@ class ModelOptions:
     vmax_per_l0: float = 10.0  # v_max = 10 l0 per second
     strength_scale: dict[str, float] = field(default_factory=dict)  # per actuator, no suffix
     ground: GroundParams = field(default_factory=GroundParams)
+    ground_can_pull: bool = False  # True: eq. 1 as printed, whose damping can pull down
     curves: MuscleCurves = field(default_factory=MuscleCurves)
     damping: float = 1.0e-3  # N m s, eq. 5
     ligaments: bool = True
@@ -38,5 +39,6 @@ class ModelOptions:
     implicit_force: bool = True  # linearly implicit update of the stiff force state
     implicit_ground_damping: bool = True  # backward-Euler response of the ground dampers
     liftoff_force: float = 1.0  # N; the feet bear no load below this total vertical force
+    liftoff_stop_force: float = 1.0e-2  # N; after lift-off the run stops below this force
     adjust_incompatible_slack: bool = True  # see model.slack_adjustments
     exp_clamp: float = 40.0  # largest exponent evaluated by eqs. 1 and 4

@@ -84,6 +84,7 @@ class SimResult:
     message: str
     steps: int
     t_final: float
+    liftoff_time: float | None  # first instant the feet bore no load, if they did
     com_y: float
     com_vy: float
     penalty_integral: float
@@ -159,6 +160,7 @@ def _result(r: native.MskResult, saved: np.ndarray | None) -> SimResult:
         message=r.message.decode(errors="replace"),
         steps=int(r.steps),
         t_final=float(r.t_final),
+        liftoff_time=float(r.t_liftoff) if r.status == 1 else None,
         com_y=float(r.com_y),
         com_vy=float(r.com_vy),
         penalty_integral=float(r.penalty_integral),

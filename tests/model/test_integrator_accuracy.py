@@ -105,10 +105,11 @@ def test_default_timestep_resolves_the_toe_ground_damping(model: JumpModel, post
          else state[model.mj.nq + model.mj.nv + model.muscle_act_adr])
     s = ia.stability(model.options, ia.settled(model.options, state, u), u)
     assert s["most_negative_eig"] > -0.5, s  # step-to-step sign flips decay fast
-    explicit = replace(model.options, implicit_ground_damping=False)
-    load_model(explicit)
-    e = ia.stability(explicit, ia.settled(explicit, state, u), u)
-    assert e["most_negative_eig"] < -1.0, e  # why the dampers must be implicit
+    if posture == "squat":  # where the toes carry load, explicit dampers would flip
+        explicit = replace(model.options, implicit_ground_damping=False)
+        load_model(explicit)
+        e = ia.stability(explicit, ia.settled(explicit, state, u), u)
+        assert e["most_negative_eig"] < -1.0, e  # why the dampers must be implicit
 
 
 def test_explicit_force_update_cannot_carry_the_stiff_tendon(case: dict[str, Any],

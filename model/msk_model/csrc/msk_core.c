@@ -215,6 +215,7 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
   int gadr = m->actuator_actadr[(int)c[MSK_C_GROUNDACT]];
   double fy_total = 0.0;
   int implicit = c[MSK_C_IMPLICIT_GROUND] != 0.0;
+  int pull = c[MSK_C_GROUND_PULL] != 0.0;
   int nv = m->nv;
   mj_markStack(d);
   mjtNum* D = implicit ? mj_stackAllocNum(d, nv * nv) : NULL; /* sum J' C J */
@@ -240,6 +241,10 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
     double fz = -kh * (pos[2] - z0) - ch * v[2];
     double lim = mu * (fy > 0.0 ? fy : 0.0);
     double cdir[3] = {ch, cy * gate, ch}; /* damping acting in each direction */
+    if (fy < 0.0 && !pull) { /* the ground pushes, it does not hold the foot down */
+      fy = 0.0;
+      cdir[1] = 0.0;
+    }
     if (fabs(fx) > lim) {
       fx = copysign(lim, fx);
       x0 = pos[0] + (fx + ch * v[0]) / kh;
@@ -393,7 +398,7 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
   int nmus = (int)c[MSK_C_NMUSCLE], mus0 = (int)c[MSK_C_MUSCLE0];
   int nstate = m->nq + m->nv + m->na;
   int recsize = msk_record_size(m);
-  double fy_liftoff = c[MSK_C_LIFTOFF_FY];
+  double fy_liftoff = c[MSK_C_LIFTOFF_FY], fy_stop = c[MSK_C_STOP_FY];
   double dt = m->opt.timestep;
 
   mj_resetData(m, d);
@@ -405,6 +410,7 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
   memset(res, 0, sizeof(*res));
   res->status = MSK_ST_RUNNING;
   res->diverged_step = -1;
+  res->t_liftoff = -1.0;
   int isave = 0;
   while (isave < opt->nsave && opt->save_t[isave] < t0 - 1e-12) isave++;
 
@@ -442,10 +448,18 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
 
     res->t_final = d->time;
     res->steps = step;
-    if (candidate && d->subtree_linvel[4] > 0.0) {
-      res->status = MSK_ST_LIFTOFF;
-      snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s", d->time);
-      break;
+    if (res->t_liftoff < 0.0 && candidate && d->subtree_linvel[4] > 0.0)
+      res->t_liftoff = d->time;
+    if (res->t_liftoff >= 0.0) {
+      /* after lift-off, run on until the residual spring force is negligible, the
+       * apex, or renewed contact, so that eq. 10 (exact once no force acts) does
+       * not jump with the step at which lift-off was detected */
+      if (!candidate || fabs(fy) < fy_stop || d->subtree_linvel[4] <= 0.0) {
+        if (!candidate) mj_subtreeVel(m, d);
+        res->status = MSK_ST_LIFTOFF;
+        snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s", res->t_liftoff);
+        break;
+      }
     }
     if (ending) {
       res->status = MSK_ST_TEND;

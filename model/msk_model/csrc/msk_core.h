@@ -28,7 +28,9 @@
 #define MSK_C_EXPCLAMP 23
 #define MSK_C_LIFTOFF_FY 24 /* total vertical ground force below which the feet bear no load */
 #define MSK_C_IMPLICIT_GROUND 25 /* 1: ground dampers integrated implicitly */
-#define MSK_C_SITES 26    /* nspring site ids */
+#define MSK_C_STOP_FY 26  /* the run stops once the total vertical force is below this */
+#define MSK_C_GROUND_PULL 27 /* 1: eq. 1 as printed may pull the foot down */
+#define MSK_C_SITES 28    /* nspring site ids */
 #define MSK_MAX_SPRING 10
 #define MSK_C_LIG (MSK_C_SITES + MSK_MAX_SPRING) /* nlig rows: dof K1 K2 K3 K4 th1 th2 */
 #define MSK_LIG_ROW 7
@@ -75,7 +77,8 @@
 typedef struct {
   int status;           /* MSK_ST_* */
   int steps;            /* integration steps taken */
-  double t_final;       /* time at the end (lift-off time if status is LIFTOFF) */
+  double t_final;       /* time at the end of the run */
+  double t_liftoff;     /* first time the feet bore no load (below MSK_C_LIFTOFF_FY); -1 */
   double com_y;         /* whole-body centre-of-mass height at t_final */
   double com_vy;        /* its vertical velocity at t_final */
   double penalty_integral; /* integral of the summed squared ligament torques */
