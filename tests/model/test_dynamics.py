@@ -219,10 +219,10 @@ def test_slack_lengths_are_table_iii_unless_incompatible_with_the_path(
 
 
 def test_bounded_step_to_step_oscillation_is_reported_as_divergence() -> None:
-    """With the ground dampers explicit, past the toes' stability limit (about
-    1.65e-4 s) the motion chatters without blowing up; the run must still say it
-    diverged, and name the cure."""
-    m = load_model(ModelOptions(timestep=1.7e-4, implicit_ground_damping=False))
+    """With the ground dampers explicit, past the toes' stability limit the motion
+    chatters without going non-finite; the run must still say it diverged, and name
+    the cure. (The default implicit dampers hold the same squat at rest at 4e-4 s.)"""
+    m = load_model(ModelOptions(timestep=4e-4, implicit_ground_damping=False))
     eq = equilibrium(m)
     tr = simulate(m, Excitations.constant(eq.activations), eq.state, t_end=0.3,
                   record_every=0, liftoff_min_t=1.0)
