@@ -36,11 +36,12 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from scipy.integrate import solve_ivp
+
 from msk_model import native
 from msk_model.model import JumpModel, load_model
 from msk_model.options import ModelOptions
 from msk_model.simulate import SAVE_EXTRA, Excitations, SimStatus, simulate
-from scipy.integrate import solve_ivp
 
 JOINTS = slice(6, 23)  # the 17 joint coordinates (lumbar, hips, knees, ankles, ...)
 PELVIS_POS = slice(0, 3)

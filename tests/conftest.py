@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+
 from msk_model import JumpModel, load_model
 
 

@@ -547,6 +547,7 @@ class Evaluator:
 
     def __init__(self, data: dict[str, Any], ref: dict[str, Any]) -> None:
         import mujoco
+
         from msk_model.mjcf import build_mjcf
 
         self.mj = mujoco

@@ -110,6 +110,77 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluator(args: argparse.Namespace) -> Any:
+    from msk_services.evaluators import LocalEvaluator
+
+    return LocalEvaluator(args.workers)
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    import signal
+    import time
+
+    from tqdm import tqdm
+
+    from msk_services.solve import finish, solve
+    from msk_services.spec import load_spec
+
+    spec = load_spec(Path(args.spec))
+    outdir = Path(args.out)
+    evaluator = _evaluator(args)
+    max_iter = args.max_iter or spec.optimizer.max_iterations
+    stop = {"requested": False}
+
+    def on_sigint(signum: int, frame: Any) -> None:
+        if stop["requested"]:
+            raise KeyboardInterrupt
+        stop["requested"] = True
+        print("\nmsk: stopping after this iteration (state is saved; Ctrl-C again to stop "
+              "now)", file=sys.stderr)
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    bar = tqdm(total=max_iter, desc=spec.name, unit="it", file=sys.stderr,
+               disable=args.quiet, dynamic_ncols=True)
+
+    def on_progress(p: Any) -> bool:
+        bar.n = p.iteration
+        bar.set_postfix_str(
+            f"obj {p.objective:.4f} m, jump {100 * p.jump_height_m:.1f} cm, step "
+            f"{p.step_norm:.3g}, radius {p.trust_radius:.3g}, {p.iteration_s:.1f} s/it "
+            f"(sim {p.sim_s:.1f} s)", refresh=True)
+        bar.refresh()
+        return stop["requested"]
+
+    t0 = time.perf_counter()
+    try:
+        result, oracle = solve(spec, evaluator, outdir, resume=args.resume,
+                               max_iterations=max_iter, on_progress=on_progress)
+    except KeyboardInterrupt:
+        bar.close()
+        print(f"msk: interrupted; the last completed iteration is saved in {outdir}; "
+              f"continue with --resume", file=sys.stderr)
+        return 130
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        evaluator.close()
+    bar.close()
+    summary = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0)
+    if args.json:
+        print(json.dumps(summary, default=float))
+    else:
+        _emit(summary, False)
+    return 0 if result.status.value in ("converged", "iteration_limit", "cancelled") else 4
+
+
+def cmd_bench_iteration(args: argparse.Namespace) -> int:
+    from msk_services.bench import bench_iteration
+    from msk_services.spec import ProblemSpec, load_spec
+
+    spec = load_spec(Path(args.spec)) if args.spec else ProblemSpec()
+    _emit(bench_iteration(spec, _evaluator(args)), args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="msk", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -131,8 +202,23 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--json", action="store_true")
     sim.set_defaults(func=cmd_simulate)
 
+    solve = sub.add_parser("solve", help="solve a jump problem (SQP) on this machine")
+    solve.add_argument("spec", help="problem spec JSON, e.g. examples/paper-squat-jump.json")
+    solve.add_argument("--out", required=True, help="run directory")
+    solve.add_argument("--workers", type=int, default=None, help="threads (default: all)")
+    solve.add_argument("--max-iter", type=int, default=None)
+    solve.add_argument("--resume", action="store_true", help="continue the run in --out")
+    solve.add_argument("--json", action="store_true")
+    solve.add_argument("--quiet", action="store_true", help="no progress bar")
+    solve.set_defaults(func=cmd_solve)
+
     bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
                                                                      required=True)
+    bi = bench.add_parser("iteration", help="one full SQP iteration of the paper problem")
+    bi.add_argument("--spec", default=None)
+    bi.add_argument("--workers", type=int, default=None)
+    bi.add_argument("--json", action="store_true")
+    bi.set_defaults(func=cmd_bench_iteration)
     bs = bench.add_parser("sim", help="integration steps per second")
     bs.add_argument("--json", action="store_true")
     bs.add_argument("--threads", type=int, default=None)
@@ -144,11 +230,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msk`` console script."""
     from msk_model.model import ModelError
+    from msk_services.solve import RunDirError
+    from msk_services.spec import SpecError
 
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ModelError as exc:
+    except (ModelError, SpecError, RunDirError) as exc:
         print(f"msk: error: {exc}", file=sys.stderr)
         return 2
 

@@ -148,11 +148,12 @@ def library() -> ctypes.CDLL:
         "msk_fiber_state": (None, [vp, ip, d, d, dp, dp]),
         "msk_rollout": (
             None,
-            [vp, vp, dp, d, dp, ctypes.POINTER(MskOptions), dp, dp, ctypes.POINTER(MskResult)],
+            [vp, vp, dp, d, d, d, dp, ctypes.POINTER(MskOptions), dp, dp,
+             ctypes.POINTER(MskResult)],
         ),
         "msk_rollout_batch": (
             None,
-            [vp, ctypes.POINTER(vp), ip, ip, dp, dp, dp, ctypes.POINTER(MskOptions), dp,
+            [vp, ctypes.POINTER(vp), ip, ip, dp, dp, dp, dp, dp, ctypes.POINTER(MskOptions), dp,
              ctypes.POINTER(MskResult)],
         ),
     }

@@ -185,10 +185,11 @@ def _dp(a: np.ndarray) -> Any:
 
 def simulate(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
              t_end: float, t0: float = 0.0, record_every: int = 1,
-             liftoff_min_t: float = 0.02, save_times: np.ndarray | None = None
-             ) -> Trajectory:
+             liftoff_min_t: float = 0.02, save_times: np.ndarray | None = None,
+             penalty0: float = 0.0, peak0: float = 0.0) -> Trajectory:
     """Integrate from ``state0`` at ``t0`` until lift-off or ``t_end``, recording
-    every ``record_every`` steps (and the last instant)."""
+    every ``record_every`` steps (and the last instant). ``penalty0`` and ``peak0``
+    continue the ligament integral and peak force of a run that reached ``t0``."""
     if excitations.values.shape[1] != model.nmuscle:
         raise ModelError(f"excitations need {model.nmuscle} columns, got "
                          f"{excitations.values.shape[1]}")
@@ -205,8 +206,8 @@ def simulate(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
     data = mujoco.MjData(model.mj)
     res = native.MskResult()
     lib.msk_rollout(native.address(model.mj), native.address(data), _dp(s0), float(t0),
-                    _dp(excitations.values), ctypes.byref(opt), _dp(rec), _dp(saved),
-                    ctypes.byref(res))
+                    float(penalty0), float(peak0), _dp(excitations.values), ctypes.byref(opt),
+                    _dp(rec), _dp(saved), ctypes.byref(res))
     result = _result(res, saved if save_t.size else None)
     return _unpack(model, rec[: res.nrec], result)
 
@@ -248,9 +249,11 @@ class BatchSimulator:
 
     def run(self, node_t: np.ndarray, node_u: np.ndarray, state0: np.ndarray,
             t0: np.ndarray | None = None, *, t_end: float, liftoff_min_t: float = 0.02,
-            save_times: np.ndarray | None = None) -> list[SimResult]:
+            save_times: np.ndarray | None = None, penalty0: np.ndarray | None = None,
+            peak0: np.ndarray | None = None) -> list[SimResult]:
         """Simulate ``node_u`` (nsim, nnode, 54) from ``state0`` (nsim, nstate) at
-        ``t0`` (nsim,); returns one result per simulation, in order."""
+        ``t0`` (nsim,), continuing ``penalty0`` / ``peak0`` (nsim,) when given;
+        returns one result per simulation, in order."""
         node_t = np.ascontiguousarray(node_t, dtype=np.float64)
         u = np.ascontiguousarray(node_u, dtype=np.float64)
         if u.ndim != 3 or u.shape[1:] != (node_t.size, self.model.nmuscle):
@@ -262,6 +265,10 @@ class BatchSimulator:
         s0 = _check_state(self.model, np.broadcast_to(state0, (nsim, self.model.nstate)))
         s0 = np.ascontiguousarray(s0)
         t0a = np.ascontiguousarray(np.zeros(nsim) if t0 is None else t0, dtype=np.float64)
+        pen = np.ascontiguousarray(np.zeros(nsim) if penalty0 is None else penalty0,
+                                   dtype=np.float64)
+        peak = np.ascontiguousarray(np.zeros(nsim) if peak0 is None else peak0,
+                                    dtype=np.float64)
         save_t = np.ascontiguousarray(save_times if save_times is not None else [],
                                       dtype=np.float64)
         saved = np.zeros((nsim, max(save_t.size, 1), SAVE_EXTRA + self.model.nstate))
@@ -270,7 +277,7 @@ class BatchSimulator:
         res = (native.MskResult * nsim)()
         native.library().msk_rollout_batch(
             native.address(self.model.mj), self._ptrs, self.nthread, nsim, _dp(s0), _dp(t0a),
-            _dp(u), ctypes.byref(opt), _dp(saved), res)
+            _dp(pen), _dp(peak), _dp(u), ctypes.byref(opt), _dp(saved), res)
         return [_result(res[i], saved[i] if save_t.size else None) for i in range(nsim)]
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
+
 from msk_model import JumpModel, ModelError, ModelOptions, load_model
 from msk_model.posture import equilibrium, table_iv_qpos
 from msk_model.simulate import BatchSimulator, Excitations, SimStatus, simulate

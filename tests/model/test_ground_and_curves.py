@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import pytest
+
 from msk_model import JumpModel, native
 from msk_model.ground import GroundParams
 from msk_model.ligaments import curve_for, ligament_coordinates

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+
 from msk_model import JumpModel, ModelOptions, load_model
 
 BENCH = Path(__file__).resolve().parents[2] / "benchmarks" / "integrator_accuracy.py"

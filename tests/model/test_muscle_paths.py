@@ -34,6 +34,7 @@ from typing import Any
 import mujoco
 import numpy as np
 import pytest
+
 from msk_model.mjcf import build_mjcf
 from msk_model.skeleton import coordinate_names
 

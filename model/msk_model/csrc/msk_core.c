@@ -392,8 +392,8 @@ static void record_frame(const mjModel* m, const mjData* d, double* row, int nmu
 }
 
 MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, double t0,
-                         const double* node_u, const msk_options* opt,
-                         double* rec, double* saved, msk_result* res) {
+                         double penalty0, double peak0, const double* node_u,
+                         const msk_options* opt, double* rec, double* saved, msk_result* res) {
   const mjtNum* c = core(m);
   int nmus = (int)c[MSK_C_NMUSCLE], mus0 = (int)c[MSK_C_MUSCLE0];
   int nstate = m->nq + m->nv + m->na;
@@ -409,6 +409,8 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
 
   memset(res, 0, sizeof(*res));
   res->status = MSK_ST_RUNNING;
+  res->penalty_integral = penalty0; /* carried from an earlier run that reached t0 */
+  res->peak_fy = peak0;
   res->diverged_step = -1;
   res->t_liftoff = -1.0;
   int isave = 0;
@@ -511,6 +513,8 @@ typedef struct {
   int nsim;
   const double* state0;
   const double* t0;
+  const double* pen0;
+  const double* peak0;
   const double* node_u;
   const msk_options* opt;
   double* saved;
@@ -532,6 +536,7 @@ static void* batch_worker(void* arg) {
     pthread_mutex_unlock(job->lock);
     if (i >= job->nsim) break;
     msk_rollout(m, job->d, job->state0 + (size_t)i * nstate, job->t0[i],
+                job->pen0 ? job->pen0[i] : 0.0, job->peak0 ? job->peak0[i] : 0.0,
                 job->node_u + (size_t)i * nu_stride, job->opt, NULL,
                 job->saved ? job->saved + (size_t)i * save_stride : NULL, job->res + i);
   }
@@ -539,7 +544,8 @@ static void* batch_worker(void* arg) {
 }
 
 MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, int nsim,
-                               const double* state0, const double* t0, const double* node_u,
+                               const double* state0, const double* t0, const double* pen0,
+                               const double* peak0, const double* node_u,
                                const msk_options* opt, double* saved, msk_result* res) {
   int next = 0;
   pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
@@ -548,7 +554,8 @@ MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, in
   batch_job jobs[256];
   pthread_t threads[256];
   for (int t = 0; t < nthread; t++) {
-    jobs[t] = (batch_job){m, datas[t], nsim, state0, t0, node_u, opt, saved, res, &next, &lock};
+    jobs[t] = (batch_job){m, datas[t], nsim, state0, t0, pen0, peak0, node_u, opt, saved, res,
+                         &next, &lock};
   }
   for (int t = 1; t < nthread; t++) pthread_create(&threads[t], NULL, batch_worker, &jobs[t]);
   batch_worker(&jobs[0]);

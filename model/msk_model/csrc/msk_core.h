@@ -123,11 +123,12 @@ MSK_API void msk_fiber_state(const mjModel* m, int id, double F, double lmt,
                            double* lm, double* cos_alpha);
 
 MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, double t0,
-                       const double* node_u, const msk_options* opt,
-                       double* rec, double* saved, msk_result* res);
+                         double penalty0, double peak0, const double* node_u,
+                         const msk_options* opt, double* rec, double* saved, msk_result* res);
 
 MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, int nsim,
-                             const double* state0, const double* t0, const double* node_u,
+                               const double* state0, const double* t0, const double* pen0,
+                               const double* peak0, const double* node_u,
                              const msk_options* opt, double* saved, msk_result* res);
 
 #endif

@@ -1,0 +1,151 @@
+"""The jump problem as an optimizer sees it: values and finite-difference
+gradients, with every perturbation of an iteration sent as one batch.
+
+A perturbation of control node k changes the excitations only after node k-1,
+so its simulation starts from the nominal trajectory's state saved at node k-1
+(with the ligament integral and peak force accumulated until then) instead of
+from t = 0. The result is bit-identical to a simulation from t = 0.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from msk_model.simulate import SAVE_EXTRA
+from msk_services.evaluators import Batch, Evaluation, Evaluator, problem_for
+from msk_services.problem import Outcome
+from msk_services.spec import ProblemSpec
+
+
+@dataclass
+class GradientStats:
+    """What the last gradient cost."""
+
+    sims: int = 0
+    skipped: int = 0  # perturbations after the nominal lift-off: exactly zero effect
+    diverged: int = 0
+    steps: int = 0
+    steps_from_zero: int = 0  # what the same simulations would take from t = 0
+    wall_s: float = 0.0
+
+    @property
+    def node_start_saving(self) -> float:
+        """Fraction of integration steps saved by starting at the node."""
+        return 1.0 - self.steps / self.steps_from_zero if self.steps_from_zero else 0.0
+
+
+@dataclass
+class JumpOracle:
+    """f(x) = -(jump height - eq. 11 penalty) to minimize; constraints c(x) >= 0."""
+
+    spec: ProblemSpec
+    evaluator: Evaluator
+    node_start: bool = True
+    nominal_x: np.ndarray | None = None
+    nominal: Evaluation | None = None
+    stats: GradientStats = field(default_factory=GradientStats)
+    sims: int = 0
+    sim_wall_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        self.problem = problem_for(self.spec)
+
+    @property
+    def n(self) -> int:
+        return self.problem.n
+
+    @property
+    def m(self) -> int:
+        return sum((c.lower is not None) + (c.upper is not None) for c in self.spec.constraints)
+
+    def constraints(self, out: Outcome) -> np.ndarray:
+        """c >= 0 form of the spec's constraints."""
+        vals: list[float] = []
+        for c in self.spec.constraints:
+            q = out.quantity(c.quantity)
+            if c.lower is not None:
+                vals.append(q - c.lower)
+            if c.upper is not None:
+                vals.append(c.upper - q)
+        return np.array(vals, dtype=np.float64)
+
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        """The nominal simulation at ``x`` (cached for the gradient)."""
+        x = np.asarray(x, dtype=np.float64)
+        if self.nominal_x is not None and np.array_equal(x, self.nominal_x):
+            assert self.nominal is not None
+            return self.nominal
+        t = time.perf_counter()
+        ev = self.evaluator.evaluate(self.spec, Batch(x[None, :], save_states=True))[0]
+        self.sim_wall_s += time.perf_counter() - t
+        self.sims += 1
+        self.nominal_x, self.nominal = x.copy(), ev
+        return ev
+
+    def value(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        out = self.evaluate(x).outcome
+        return -out.objective, self.constraints(out)
+
+    def gradient(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Forward differences of f and c at ``x``: (n,), (m, n)."""
+        t0 = time.perf_counter()
+        x = np.asarray(x, dtype=np.float64)
+        nominal = self.evaluate(x)
+        f0 = -nominal.outcome.objective
+        c0 = self.constraints(nominal.outcome)
+        h = self.spec.optimizer.fd_step
+        saved = nominal.saved_states if nominal.saved_states is not None else np.zeros((0, 1))
+        dt = self.problem.model.options.timestep
+        rows: list[int] = []
+        steps_sign: list[float] = []
+        xs, states, times, pens, peaks = [], [], [], [], []
+        eq = self.problem.equilibrium_state
+        for i in range(self.n):
+            k = self.problem.node_of(i)
+            s = max(k - 1, 0) if self.node_start else 0
+            if s >= saved.shape[0] and s > 0:
+                continue  # the nominal run ended before node k-1: no effect at all
+            step = h if x[i] + h <= 1.0 else -h
+            xi = x.copy()
+            xi[i] += step
+            rows.append(i)
+            steps_sign.append(step)
+            xs.append(xi)
+            if s == 0:
+                states.append(eq)
+                times.append(0.0)
+                pens.append(0.0)
+                peaks.append(0.0)
+            else:
+                row = saved[s]
+                states.append(row[SAVE_EXTRA:])
+                times.append(row[0])
+                pens.append(row[1])
+                peaks.append(row[2])
+        g = np.zeros(self.n)
+        A = np.zeros((self.m, self.n))
+        stats = GradientStats(skipped=self.n - len(rows))
+        if rows:
+            batch = Batch(np.array(xs), np.array(states), np.array(times), np.array(pens),
+                          np.array(peaks))
+            t = time.perf_counter()
+            evs = self.evaluator.evaluate(self.spec, batch)
+            self.sim_wall_s += time.perf_counter() - t
+            self.sims += len(rows)
+            stats.sims = len(rows)
+            for i, step, t_start, ev in zip(rows, steps_sign, times, evs, strict=True):
+                out = ev.outcome
+                stats.steps += out.steps
+                stats.steps_from_zero += out.steps + round(t_start / dt)
+                if out.status == "diverged":
+                    stats.diverged += 1
+                    continue  # no information: leave the component at zero
+                g[i] = (-out.objective - f0) / step
+                if self.m:
+                    A[:, i] = (self.constraints(out) - c0) / step
+        stats.wall_s = time.perf_counter() - t0
+        self.stats = stats
+        return g, A

@@ -1,0 +1,116 @@
+"""The jump problem for one spec: controls <-> excitations, and the objective.
+
+Unknowns are node-major: x[k * m + j] is muscle group j at node k, with m = 27
+(symmetric: each value drives both sides) or 54. Excitations are linearly
+interpolated between nodes (in the compiled core).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from msk_model import JumpModel, load_model
+from msk_model.posture import equilibrium, standing_com_height
+from msk_model.simulate import G, SimResult
+from msk_services.spec import ProblemSpec
+
+EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What the optimizer needs of one simulation. ``objective`` is to be
+    maximized: jump height (Table V's definition, by eq. 10) minus eq. 11."""
+
+    objective: float
+    jump_height_m: float
+    penalty: float
+    liftoff_time_s: float | None
+    peak_vgrf_n: float
+    status: str
+    message: str
+    steps: int
+
+    def quantity(self, name: str) -> float:
+        """A constrainable quantity by name (see spec.Constraint)."""
+        if name == "liftoff_time_s":
+            return self.liftoff_time_s if self.liftoff_time_s is not None else np.inf
+        if name == "peak_vgrf_n":
+            return self.peak_vgrf_n
+        if name == "penalty":
+            return self.penalty
+        raise KeyError(name)
+
+
+class JumpProblem:
+    """Model, initial state and objective for one spec; built once per process."""
+
+    def __init__(self, spec: ProblemSpec) -> None:
+        self.spec = spec
+        self.model: JumpModel = load_model(spec.model.options())
+        self.node_times = spec.node_times()
+
+    @cached_property
+    def equilibrium_state(self) -> np.ndarray:
+        return equilibrium(self.model).state
+
+    @cached_property
+    def standing_height(self) -> float:
+        return standing_com_height(self.model)
+
+    @property
+    def n(self) -> int:
+        return self.spec.n_unknowns
+
+    def node_u(self, x: np.ndarray) -> np.ndarray:
+        """Excitations (..., nodes, 54) of unknowns (..., n)."""
+        m = self.spec.muscles_per_node
+        u = np.asarray(x, dtype=np.float64).reshape(*np.shape(x)[:-1], self.spec.nodes, m)
+        if self.spec.symmetric:
+            u = np.concatenate([u, u], axis=-1)
+        return np.ascontiguousarray(u)
+
+    def unknowns_of(self, node_u: np.ndarray) -> np.ndarray:
+        """Inverse of ``node_u`` (for symmetric problems, the right side)."""
+        u = np.asarray(node_u, dtype=np.float64)
+        if self.spec.symmetric and u.shape[-1] == 54:
+            u = u[..., :27]
+        return u.reshape(*u.shape[:-2], -1)
+
+    def node_of(self, i: int) -> int:
+        """The control node of unknown ``i``."""
+        return i // self.spec.muscles_per_node
+
+    def initial_guess(self) -> np.ndarray:
+        """x0 of the spec's initial guess, within [0, 1]."""
+        g = self.spec.initial_guess
+        eq = equilibrium(self.model).activations
+        base = np.tile(eq, (self.spec.nodes, 1))
+        if g.kind == "constant":
+            base[:] = g.value
+        elif g.kind == "extensor_ramp":
+            ramp = np.clip(self.node_times / max(self.node_times[min(2, self.spec.nodes - 1)],
+                                                 1e-9), 0.0, 1.0)
+            for j, name in enumerate(self.model.muscle_names):
+                if name[:-2] in EXTENSORS:
+                    base[:, j] = eq[j] + (max(g.value, eq[j]) - eq[j]) * ramp
+        elif g.kind == "values":
+            v = np.asarray(g.values, dtype=np.float64)
+            base = np.concatenate([v, v], axis=1) if v.shape[1] == 27 else v
+        return np.clip(self.unknowns_of(base), 0.0, 1.0)
+
+    def outcome(self, r: SimResult) -> Outcome:
+        """Objective and summary of a simulation (its penalty integral and peak
+        force include what a continued run carried in)."""
+        penalty = self.spec.penalty_weight * r.penalty_integral
+        vy = max(r.com_vy, 0.0)
+        height = r.com_y + vy * vy / (2.0 * G) - self.standing_height
+        diverged = r.status.value == "diverged"
+        objective = height - penalty if not diverged else -np.inf
+        return Outcome(objective=float(objective), jump_height_m=float(height),
+                       penalty=float(penalty), liftoff_time_s=r.liftoff_time,
+                       peak_vgrf_n=float(r.peak_vgrf), status=r.status.value,
+                       message=r.message, steps=r.steps)

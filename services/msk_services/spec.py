@@ -1,0 +1,177 @@
+"""The jump problem spec: data, JSON round-trippable, defaults equal to the paper.
+
+A spec fully determines a solve: the same spec gives bit-identical iterates on
+any evaluator and any number of workers.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from msk_model import ModelOptions
+from msk_model.ground import GroundParams
+from msk_model.muscles import ACTUATORS
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class ModelSpec(_Strict):
+    """Model options a problem may change (the rest are the paper's)."""
+
+    tau_rise_s: float = Field(0.022, gt=0.0, le=1.0, description="activation rise, eq. 7")
+    tau_fall_s: float = Field(0.200, gt=0.0, le=2.0, description="activation fall, eq. 7")
+    strength_scale: dict[str, float] = Field(
+        default_factory=dict, description="F0 factor per actuator of Table III, e.g. {'VAS': 1.2}")
+    ligaments: bool = True
+    ground: dict[str, float] = Field(
+        default_factory=dict, description="overrides of eqs. 1-3 constants, e.g. {'mu': 0.7}")
+    timestep_s: float = Field(2.0e-4, gt=1.0e-6, le=5.0e-4, description="integration step")
+
+    @field_validator("strength_scale")
+    @classmethod
+    def _known_muscles(cls, v: dict[str, float]) -> dict[str, float]:
+        for name, factor in v.items():
+            if name not in ACTUATORS:
+                raise ValueError(f"unknown muscle {name!r}; use one of {', '.join(ACTUATORS)}")
+            if not 0.0 < factor <= 10.0:
+                raise ValueError(f"strength_scale[{name!r}] must be in (0, 10], got {factor}")
+        return v
+
+    @field_validator("ground")
+    @classmethod
+    def _known_ground(cls, v: dict[str, float]) -> dict[str, float]:
+        allowed = set(GroundParams.__dataclass_fields__)
+        for name, value in v.items():
+            if name not in allowed:
+                raise ValueError(f"unknown ground parameter {name!r}; use {sorted(allowed)}")
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f"ground[{name!r}] must be finite and >= 0, got {value}")
+        return v
+
+    def options(self) -> ModelOptions:
+        """The msk_model options of this spec."""
+        return ModelOptions(timestep=self.timestep_s, tau_rise=self.tau_rise_s,
+                            tau_fall=self.tau_fall_s, strength_scale=dict(self.strength_scale),
+                            ligaments=self.ligaments, ground=GroundParams(**self.ground))
+
+
+class OptimizerSpec(_Strict):
+    """SQP options (trust-region SQP with damped BFGS; docs/decisions/0010)."""
+
+    max_iterations: int = Field(300, ge=1, le=100_000)
+    gtol: float = Field(1e-6, gt=0.0, description="projected gradient, inf-norm, m per unit")
+    ftol: float = Field(2e-6, gt=0.0, description="objective change (m) over 5 iterations")
+    xtol: float = Field(1e-4, gt=0.0, description="trust radius below which the solve stops")
+    fd_step: float = Field(1e-2, gt=0.0, le=0.2, description="finite-difference step")
+    trust_radius: float = Field(0.2, gt=0.0, le=1.0, description="initial, inf-norm")
+    max_trust_radius: float = Field(0.5, gt=0.0, le=1.0)
+    qp_solver: Literal["daqp", "proxqp", "osqp"] = "daqp"
+
+
+class InitialGuess(_Strict):
+    """Starting excitations at the nodes.
+
+    ``extensor_ramp``: the equilibrium activations, with the back, hip, knee and
+    ankle extensors ramping to ``value`` by the third node; ``equilibrium``:
+    the equilibrium activations held; ``constant``: ``value`` everywhere;
+    ``values``: explicit (nodes, 27 or 54) excitations, e.g. an earlier result.
+    """
+
+    kind: Literal["extensor_ramp", "equilibrium", "constant", "values"] = "extensor_ramp"
+    value: float = Field(0.6, ge=0.0, le=1.0)
+    values: list[list[float]] | None = None
+
+    @model_validator(mode="after")
+    def _values_given(self) -> InitialGuess:
+        if self.kind == "values" and not self.values:
+            raise ValueError("initial_guess.values is required when kind is 'values'")
+        if self.values is not None:
+            a = np.asarray(self.values, dtype=float)
+            if a.ndim != 2 or not np.all(np.isfinite(a)) or np.any(a < 0) or np.any(a > 1):
+                raise ValueError("initial_guess.values must be a (nodes, muscles) table in [0, 1]")
+        return self
+
+
+class Constraint(_Strict):
+    """A nonlinear inequality on a simulation outcome: lower <= quantity <= upper."""
+
+    quantity: Literal["liftoff_time_s", "peak_vgrf_n", "penalty"]
+    lower: float | None = None
+    upper: float | None = None
+
+    @model_validator(mode="after")
+    def _a_bound(self) -> Constraint:
+        if self.lower is None and self.upper is None:
+            raise ValueError(f"constraint on {self.quantity}: give lower, upper or both")
+        if self.lower is not None and self.upper is not None and self.lower > self.upper:
+            raise ValueError(f"constraint on {self.quantity}: lower > upper")
+        return self
+
+
+class ProblemSpec(_Strict):
+    """The paper's problem by default: 16 nodes, symmetric, 432 unknowns, eqs. 10-11."""
+
+    name: str = Field("paper-squat-jump", min_length=1, max_length=200)
+    nodes: int = Field(16, ge=2, le=64, description="control nodes per muscle")
+    node_spacing_s: float = Field(0.02, gt=0.0, le=0.2, description="time between nodes")
+    symmetric: bool = Field(True, description="left = right excitations (432 unknowns)")
+    time_limit_s: float = Field(0.6, gt=0.0, le=3.0, description="simulation time limit")
+    penalty_weight: float = Field(0.001, ge=0.0, le=1.0, description="w of eq. 11")
+    model: ModelSpec = Field(default_factory=ModelSpec)
+    optimizer: OptimizerSpec = Field(default_factory=OptimizerSpec)
+    initial_guess: InitialGuess = Field(default_factory=InitialGuess)
+    constraints: list[Constraint] = Field(default_factory=list, max_length=16)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> ProblemSpec:
+        if self.initial_guess.values is not None:
+            a = np.asarray(self.initial_guess.values)
+            if a.shape != (self.nodes, self.muscles_per_node) and a.shape != (self.nodes, 54):
+                raise ValueError(
+                    f"initial_guess.values must have shape ({self.nodes}, "
+                    f"{self.muscles_per_node}), got {a.shape}")
+        return self
+
+    @property
+    def muscles_per_node(self) -> int:
+        return 27 if self.symmetric else 54
+
+    @property
+    def n_unknowns(self) -> int:
+        return self.nodes * self.muscles_per_node
+
+    def node_times(self) -> np.ndarray:
+        return np.arange(self.nodes, dtype=np.float64) * self.node_spacing_s
+
+    def key(self) -> str:
+        """A hash of everything that changes a simulation (not the optimizer)."""
+        data = self.model_dump(mode="json", exclude={"optimizer", "name", "initial_guess"})
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+class SpecError(ValueError):
+    """A spec that cannot be read; the message names the field."""
+
+
+def load_spec(path: Path) -> ProblemSpec:
+    """Read and validate a spec file; errors name the failing field."""
+    from pydantic import ValidationError
+
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise SpecError(f"{path}: {exc.strerror}") from exc
+    try:
+        return ProblemSpec.model_validate_json(text)
+    except ValidationError as exc:
+        lines = [f"{'.'.join(str(p) for p in e['loc']) or '(spec)'}: {e['msg']}"
+                 for e in exc.errors()]
+        raise SpecError(f"{path}: invalid problem spec\n  " + "\n  ".join(lines)) from exc

@@ -1,0 +1,287 @@
+"""Trust-region SQP with damped BFGS, for bound-constrained problems with
+optional nonlinear inequalities c(x) >= 0 (docs/decisions/0010-sqp.md).
+
+One iteration (the paper's Figure 7): the nominal value and finite-difference
+gradient at x (the oracle batches the perturbations), then the QP
+
+    min_p  g'p + 1/2 p'Bp   s.t.  lb <= x + p <= ub,  |p|_inf <= radius,
+                                 c + A p >= 0
+
+solved by a well-kept QP solver (qpsolvers: daqp by default). The step is taken
+if the actual decrease of the L1 merit f + mu sum(max(0, -c)) is at least 10 %
+of the predicted one; the radius grows after good steps and shrinks after poor
+ones. The whole state is explicit and serializable; a run stopped between
+iterations resumes bit for bit.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import qpsolvers
+
+
+class Oracle(Protocol):
+    """The problem: values and gradients (gradient(x) follows value(x))."""
+
+    @property
+    def n(self) -> int: ...
+
+    @property
+    def m(self) -> int: ...
+
+    def value(self, x: np.ndarray) -> tuple[float, np.ndarray]: ...
+
+    def gradient(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+class Status(StrEnum):
+    RUNNING = "running"
+    CONVERGED = "converged"
+    ITERATION_LIMIT = "iteration_limit"
+    CANCELLED = "cancelled"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class SQPOptions:
+    max_iterations: int = 300
+    gtol: float = 1e-6
+    ftol: float = 2e-6
+    ftol_window: int = 5
+    xtol: float = 1e-4
+    trust_radius: float = 0.2
+    max_trust_radius: float = 0.5
+    qp_solver: str = "daqp"
+    merit_mu: float = 10.0
+    max_rejections: int = 12
+
+
+@dataclass
+class SQPState:
+    """Everything an iteration needs; arrays are float64."""
+
+    x: np.ndarray
+    f: float
+    c: np.ndarray
+    g: np.ndarray
+    A: np.ndarray
+    B: np.ndarray
+    radius: float
+    iteration: int = 0
+    evaluations: int = 0
+    status: Status = Status.RUNNING
+    message: str = ""
+    history: list[dict[str, Any]] = field(default_factory=list)
+
+    def save(self, path: Path) -> None:
+        """Write the state to ``path`` (.npz of arrays + JSON of the rest)."""
+        path = Path(path)
+        tmp = path.with_suffix(".tmp.npz")
+        np.savez(tmp, x=self.x, c=self.c, g=self.g, A=self.A, B=self.B,
+                 scalars=np.array([self.f, self.radius]))
+        meta = {"iteration": self.iteration, "evaluations": self.evaluations,
+                "status": self.status.value, "message": self.message, "history": self.history}
+        tmp.replace(path.with_suffix(".npz"))
+        path.with_suffix(".json").write_text(json.dumps(meta, indent=1))
+
+    @classmethod
+    def load(cls, path: Path) -> SQPState:
+        path = Path(path)
+        with np.load(path.with_suffix(".npz"), allow_pickle=False) as z:
+            arrays = {k: np.array(z[k]) for k in ("x", "c", "g", "A", "B", "scalars")}
+        meta = json.loads(path.with_suffix(".json").read_text())
+        return cls(x=arrays["x"], f=float(arrays["scalars"][0]), c=arrays["c"], g=arrays["g"],
+                   A=arrays["A"], B=arrays["B"], radius=float(arrays["scalars"][1]),
+                   iteration=int(meta["iteration"]), evaluations=int(meta["evaluations"]),
+                   status=Status(meta["status"]), message=str(meta["message"]),
+                   history=list(meta["history"]))
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """The outcome of a solve, as scipy's OptimizeResult: status and message."""
+
+    x: np.ndarray
+    f: float
+    status: Status
+    message: str
+    iterations: int
+    evaluations: int
+    history: list[dict[str, Any]]
+
+    @property
+    def success(self) -> bool:
+        return self.status is Status.CONVERGED
+
+    def summary(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["x"] = self.x.tolist()
+        d["status"] = self.status.value
+        return d
+
+
+def _violation(c: np.ndarray) -> float:
+    return float(np.sum(np.maximum(0.0, -c))) if c.size else 0.0
+
+
+def projected_gradient(x: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndarray
+                       ) -> float:
+    """inf-norm of x - clip(x - g): zero exactly at a bound-constrained stationary point."""
+    return float(np.max(np.abs(x - np.clip(x - g, lb, ub)))) if x.size else 0.0
+
+
+def start(oracle: Oracle, x0: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+          options: SQPOptions) -> SQPState:
+    """The state before the first iteration: value and gradient at x0."""
+    x = np.clip(np.asarray(x0, dtype=np.float64), lb, ub)
+    f, c = oracle.value(x)
+    g, A = oracle.gradient(x)
+    scale = max(float(np.max(np.abs(g))) / options.trust_radius, 1e-8) if g.size else 1.0
+    return SQPState(x=x, f=float(f), c=np.asarray(c, dtype=np.float64), g=g, A=A,
+                    B=scale * np.eye(x.size), radius=options.trust_radius, evaluations=1)
+
+
+def _solve_qp(state: SQPState, lb: np.ndarray, ub: np.ndarray, radius: float,
+              options: SQPOptions) -> np.ndarray | None:
+    lo = np.maximum(lb - state.x, -radius)
+    hi = np.minimum(ub - state.x, radius)
+    kwargs: dict[str, Any] = {}
+    if state.c.size:
+        # c + A p >= 0, relaxed where the linearization cannot be met inside the region
+        kwargs = {"G": -state.A, "h": state.c + 1e-12}
+    P = 0.5 * (state.B + state.B.T)
+    p = qpsolvers.solve_qp(P, state.g, lb=lo, ub=hi, solver=options.qp_solver, **kwargs)
+    if p is None and state.c.size:
+        p = qpsolvers.solve_qp(P, state.g, lb=lo, ub=hi, solver=options.qp_solver)
+    return None if p is None else np.clip(np.asarray(p, dtype=np.float64), lo, hi)
+
+
+def _bfgs(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Powell-damped BFGS update; keeps B symmetric positive definite."""
+    Bs = B @ s
+    sBs = float(s @ Bs)
+    if sBs <= 1e-300:
+        return B
+    sy = float(s @ y)
+    theta = 1.0 if sy >= 0.2 * sBs else 0.8 * sBs / (sBs - sy)
+    r = theta * y + (1.0 - theta) * Bs
+    sr = float(s @ r)
+    if sr <= 1e-300:
+        return B
+    return B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / sr
+
+
+def iterate(oracle: Oracle, state: SQPState, lb: np.ndarray, ub: np.ndarray,
+            options: SQPOptions) -> SQPState:
+    """One SQP iteration from ``state``; returns the new state (status set when done)."""
+    t0 = time.perf_counter()
+    mu = options.merit_mu
+    merit0 = state.f + mu * _violation(state.c)
+    radius = state.radius
+    for _rejection in range(options.max_rejections):
+        p = _solve_qp(state, lb, ub, radius, options)
+        if p is None or not np.any(p):
+            radius *= 0.25
+            if radius < options.xtol:
+                break
+            continue
+        lin_c = state.c + state.A @ p if state.c.size else state.c
+        pred = -(float(state.g @ p) + 0.5 * float(p @ state.B @ p)) + mu * (
+            _violation(state.c) - _violation(lin_c))
+        x_new = np.clip(state.x + p, lb, ub)
+        f_new, c_new = oracle.value(x_new)
+        state.evaluations += 1
+        actual = merit0 - (f_new + mu * _violation(np.asarray(c_new)))
+        rho = actual / pred if pred > 0 else -np.inf
+        step = float(np.max(np.abs(p)))
+        if np.isfinite(f_new) and rho >= 0.1:
+            t_grad = time.perf_counter()
+            g_new, A_new = oracle.gradient(x_new)
+            grad_s = time.perf_counter() - t_grad
+            state.B = _bfgs(state.B, x_new - state.x, g_new - state.g)
+            if rho > 0.75 and step > 0.9 * radius:
+                radius = min(2.0 * radius, options.max_trust_radius)
+            elif rho < 0.25:
+                radius *= 0.5
+            df = state.f - float(f_new)
+            state.x, state.f, state.c, state.g, state.A = (x_new, float(f_new),
+                                                           np.asarray(c_new), g_new, A_new)
+            state.radius = radius
+            state.iteration += 1
+            state.history.append({
+                "iteration": state.iteration, "objective": -state.f, "f": state.f,
+                "decrease": df, "step_norm": step, "trust_radius": radius, "rho": rho,
+                "violation": _violation(state.c),
+                "projected_gradient": projected_gradient(state.x, state.g, lb, ub),
+                "gradient_s": grad_s, "wall_s": time.perf_counter() - t0})
+            _check_convergence(state, lb, ub, options)
+            return state
+        radius *= 0.25 if rho < 0.0 or not np.isfinite(f_new) else 0.5
+        if radius < options.xtol:
+            break
+    state.radius = radius
+    state.status = Status.CONVERGED
+    state.message = (f"no acceptable step within the trust radius floor "
+                     f"{options.xtol:g}: converged to within the step tolerance")
+    return state
+
+
+def _check_convergence(state: SQPState, lb: np.ndarray, ub: np.ndarray,
+                       options: SQPOptions) -> None:
+    pg = projected_gradient(state.x, state.g, lb, ub)
+    feasible = _violation(state.c) <= 1e-8
+    if feasible and pg <= options.gtol:
+        state.status = Status.CONVERGED
+        state.message = f"projected gradient {pg:.3g} <= gtol {options.gtol:g}"
+        return
+    w = options.ftol_window
+    if len(state.history) >= w and feasible:
+        recent = sum(h["decrease"] for h in state.history[-w:])
+        if abs(recent) <= options.ftol:
+            state.status = Status.CONVERGED
+            state.message = (f"objective changed {recent:.3g} over the last {w} iterations "
+                             f"(<= ftol {options.ftol:g})")
+            return
+    if state.radius < options.xtol:
+        state.status = Status.CONVERGED
+        state.message = f"trust radius {state.radius:.3g} < xtol {options.xtol:g}"
+        return
+    if state.iteration >= options.max_iterations:
+        state.status = Status.ITERATION_LIMIT
+        state.message = f"stopped at the iteration limit ({options.max_iterations})"
+
+
+def minimize(oracle: Oracle, x0: np.ndarray, lb: np.ndarray, ub: np.ndarray,
+             options: SQPOptions | None = None, *, state: SQPState | None = None,
+             callback: Callable[[SQPState], bool | None] | None = None) -> OptimizationResult:
+    """Minimize from ``x0`` (or continue ``state``). ``callback(state)`` runs after
+    every iteration; returning True (or raising StopIteration) cancels."""
+    options = options or SQPOptions()
+    lb = np.asarray(lb, dtype=np.float64)
+    ub = np.asarray(ub, dtype=np.float64)
+    if state is None:
+        state = start(oracle, x0, lb, ub, options)
+    elif state.status is not Status.CONVERGED:
+        state.status = Status.RUNNING
+    if state.iteration >= options.max_iterations:
+        state.status, state.message = Status.ITERATION_LIMIT, "iteration limit reached"
+    while state.status is Status.RUNNING:
+        try:
+            state = iterate(oracle, state, lb, ub, options)
+            if callback is not None and callback(state) is True:
+                raise StopIteration
+        except StopIteration:
+            state.status, state.message = Status.CANCELLED, "cancelled"
+        except Exception as exc:
+            state.status, state.message = Status.FAILED, f"{type(exc).__name__}: {exc}"
+    return OptimizationResult(x=state.x, f=state.f, status=state.status, message=state.message,
+                              iterations=state.iteration, evaluations=state.evaluations,
+                              history=state.history)

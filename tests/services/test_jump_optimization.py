@@ -1,0 +1,89 @@
+"""The optimizer on the real model: gradients, determinism, resume, progress."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from msk_services.evaluators import LocalEvaluator, SerialEvaluator
+from msk_services.oracle import JumpOracle
+from msk_services.solve import solve
+from msk_services.spec import ProblemSpec
+from msk_services.sqp import SQPState, Status
+
+
+@pytest.fixture(scope="module")
+def evaluator() -> LocalEvaluator:
+    return LocalEvaluator(2)
+
+
+def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec,
+                                                         evaluator: LocalEvaluator) -> None:
+    """Starting each perturbation at its node changes nothing but the cost."""
+    x = JumpOracle(small_spec, evaluator).problem.initial_guess()
+    fast = JumpOracle(small_spec, evaluator)
+    g_fast, _ = fast.gradient(x)
+    slow = JumpOracle(small_spec, evaluator, node_start=False)
+    g_slow, _ = slow.gradient(x)
+    assert np.array_equal(g_fast, g_slow)
+    # with 4 nodes only the last two start later (at 0.08 and 0.16 s): about 16 %
+    assert fast.stats.steps < 0.9 * slow.stats.steps
+    assert fast.stats.node_start_saving > 0.1
+
+
+def test_forward_differences_agree_with_central_differences(small_spec: ProblemSpec,
+                                                            evaluator: LocalEvaluator) -> None:
+    """On the components that matter (the largest), forward differences at the
+    spec's step agree with central differences at a tenth of it."""
+    oracle = JumpOracle(small_spec, evaluator)
+    x = oracle.problem.initial_guess()
+    g, _ = oracle.gradient(x)
+    top = np.argsort(-np.abs(g))[:6]
+    h = small_spec.optimizer.fd_step / 10
+    for i in top:
+        lo, hi = x.copy(), x.copy()
+        lo[i] = max(x[i] - h, 0.0)
+        hi[i] = min(x[i] + h, 1.0)
+        f_lo, _ = oracle.value(lo)
+        f_hi, _ = oracle.value(hi)
+        central = (f_hi - f_lo) / (hi[i] - lo[i])
+        assert np.sign(central) == np.sign(g[i])
+        assert g[i] == pytest.approx(central, rel=0.25, abs=2e-4), i
+
+
+def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
+                                              evaluator: LocalEvaluator, tmp_path: Path) -> None:
+    heights: list[float] = []
+    result, _ = solve(small_spec, evaluator, tmp_path,
+                           on_progress=lambda p: heights.append(p.jump_height_m) and None)
+    first = JumpOracle(small_spec, evaluator)
+    h0 = first.evaluate(first.problem.initial_guess()).outcome.jump_height_m
+    assert result.iterations == 2 and result.status is Status.ITERATION_LIMIT
+    assert len(heights) == 2
+    assert heights[-1] > h0 + 0.005  # at least 5 mm higher after two iterations
+    assert (tmp_path / "state.npz").exists() and (tmp_path / "spec.json").exists()
+
+
+def test_resume_after_interruption_is_bit_for_bit(small_spec: ProblemSpec,
+                                                  evaluator: LocalEvaluator,
+                                                  tmp_path: Path) -> None:
+    whole, _ = solve(small_spec, evaluator, tmp_path / "whole")
+    stopped, _ = solve(small_spec, evaluator, tmp_path / "cut", on_progress=lambda p: True)
+    assert stopped.status is Status.CANCELLED and stopped.iterations == 1
+    resumed, _ = solve(small_spec, evaluator, tmp_path / "cut", resume=True)
+    assert resumed.iterations == whole.iterations
+    assert np.array_equal(resumed.x, whole.x) and resumed.f == whole.f
+    a = SQPState.load(tmp_path / "whole" / "state")
+    b = SQPState.load(tmp_path / "cut" / "state")
+    assert np.array_equal(a.B, b.B) and np.array_equal(a.g, b.g)
+
+
+def test_iterates_are_identical_on_any_evaluator(small_spec: ProblemSpec, tmp_path: Path
+                                                 ) -> None:
+    spec = small_spec.model_copy(update={"optimizer": small_spec.optimizer.model_copy(
+        update={"max_iterations": 1})})
+    a, _ = solve(spec, SerialEvaluator(), tmp_path / "serial")
+    b, _ = solve(spec, LocalEvaluator(3), tmp_path / "three")
+    assert np.array_equal(a.x, b.x) and a.f == b.f

@@ -1,0 +1,220 @@
+"""Output files and the report of a jump, on a short real trajectory (extensor burst)."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+import re
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from msk_model import JumpModel, ModelError
+from msk_model.io import read_excitations, trajectory_columns
+from msk_model.posture import equilibrium, standing_com_height
+from msk_model.simulate import Excitations, G, SimStatus, Trajectory, simulate
+from msk_services import outputs
+
+EXTENSORS = ("SOL", "GAS", "VAS", "HAMS", "GMAXL", "GMAXM", "ADM", "ERCSPN")
+FILES = ("excitations.csv", "trajectory.csv", "coordinates.mot", "activations.sto",
+         "forces.sto", "grf.sto", "history.json", "metrics.json", "report.html")
+
+
+def burst(model: JumpModel) -> Excitations:
+    """examples/extensor-burst.csv: all at 0.05, the extensors ramp to 0.8 by 0.05 s."""
+    times = np.array([0.0, 0.05, 0.4])
+    values = np.full((3, model.nmuscle), 0.05)
+    on = [j for j, n in enumerate(model.muscle_names) if n[:-2] in EXTENSORS]
+    values[1:, on] = 0.8
+    return Excitations(times, values)
+
+
+@pytest.fixture(scope="module")
+def run(model: JumpModel, tmp_path_factory: pytest.TempPathFactory
+        ) -> tuple[Trajectory, Excitations, float, Path, dict[str, Any]]:
+    ex = burst(model)
+    traj = simulate(model, ex, equilibrium(model).state, t_end=0.4)
+    standing = standing_com_height(model)
+    history = [{"iteration": np.int64(i), "objective": np.float64(-0.2 - 0.01 * i),
+                "jump_height_m": 0.2 + 0.01 * i, "step_norm": 0.1 / (i + 1),
+                "trust_radius": 0.1, "wall_s": 2.0 * i} for i in range(5)]
+    out = tmp_path_factory.mktemp("jump")
+    metrics = outputs.write_all(out, model, traj, ex.times, ex.values, history, standing)
+    return traj, ex, standing, out, metrics
+
+
+def test_every_file_is_written(run: Any) -> None:
+    out = run[3]
+    for name in FILES:
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+
+
+def test_excitations_csv_reads_back(model: JumpModel, run: Any) -> None:
+    _, ex, _, out, _ = run
+    with open(out / "excitations.csv", newline="") as fh:
+        header = next(csv.reader(fh))
+    assert header == ["time", *model.muscle_names]
+    back = read_excitations(out / "excitations.csv", model)
+    np.testing.assert_allclose(back.times, ex.times)
+    np.testing.assert_allclose(back.values, ex.values)
+    with pytest.raises(ModelError):
+        outputs.write_excitations_csv(out / "bad.csv", model, ex.times, ex.values[:, :27])
+
+
+def test_trajectory_csv_columns_and_rows(model: JumpModel, run: Any) -> None:
+    traj, _, _, out, _ = run
+    with open(out / "trajectory.csv", newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == trajectory_columns(model)
+    assert len(rows) - 1 == traj.time.size
+
+
+def test_mot_header_and_knee_angle_in_degrees(model: JumpModel, run: Any) -> None:
+    traj, _, _, out, _ = run
+    header, labels, data = outputs.read_storage(out / "coordinates.mot")
+    assert header["version"] == "1" and header["inDegrees"] == "yes"
+    assert int(header["nRows"]) == traj.time.size == data.shape[0]
+    assert int(header["nColumns"]) == 24 == len(labels)
+    assert labels == ["time", *model.coordinates]
+    np.testing.assert_allclose(data[:, 0], traj.time, atol=1e-12)
+    knee = model.coordinates.index("knee_angle_r")
+    np.testing.assert_allclose(data[:, labels.index("knee_angle_r")],
+                               np.degrees(traj.q[:, knee]), rtol=1e-8, atol=1e-8)
+    assert data[0, labels.index("knee_angle_r")] == pytest.approx(-80.3, abs=1e-6)
+    ty = model.coordinates.index("pelvis_ty")
+    np.testing.assert_allclose(data[:, labels.index("pelvis_ty")], traj.q[:, ty], atol=1e-9)
+
+
+def test_opensim_reads_the_mot_and_sto(model: JumpModel, run: Any) -> None:
+    osim = pytest.importorskip("opensim")
+    osim.Logger.removeFileSink()  # no opensim.log in the working directory
+    traj, _, _, out, _ = run
+    s = osim.Storage(str(out / "coordinates.mot"))
+    assert s.getSize() == traj.time.size and s.isInDegrees()
+    col = osim.ArrayDouble()
+    s.getDataColumn("knee_angle_r", col)
+    knee = np.degrees(traj.q[:, model.coordinates.index("knee_angle_r")])
+    assert col.get(col.getSize() - 1) == pytest.approx(knee[-1], abs=1e-6)
+    for name, ncol in (("activations.sto", 54), ("forces.sto", 54), ("grf.sto", 18)):
+        table = osim.TimeSeriesTable(str(out / name))
+        assert table.getNumRows() == traj.time.size and table.getNumColumns() == ncol
+
+
+def test_sto_files_hold_the_trajectory(model: JumpModel, run: Any) -> None:
+    traj, _, _, out, _ = run
+    for name, values in (("activations.sto", traj.activation), ("forces.sto", traj.force)):
+        header, labels, data = outputs.read_storage(out / name)
+        assert header["inDegrees"] == "no" and labels == ["time", *model.muscle_names]
+        np.testing.assert_allclose(data[:, 1:], values, rtol=1e-9, atol=1e-9)
+    header, labels, data = outputs.read_storage(out / "grf.sto")
+    assert labels == ["time", *outputs.grf_labels()]
+    c = {n: data[:, i] for i, n in enumerate(labels)}
+    for k, a in enumerate("xyz"):
+        np.testing.assert_allclose(c[f"ground_force_r_v{a}"] + c[f"ground_force_l_v{a}"],
+                                   traj.grf_total[:, k], rtol=1e-9, atol=1e-6)
+    # at rest in the squat the feet's combined centre of pressure lies under the COM
+    fr, fl = c["ground_force_r_vy"][0], c["ground_force_l_vy"][0]
+    cop_x = (fr * c["ground_force_r_px"][0] + fl * c["ground_force_l_px"][0]) / (fr + fl)
+    assert cop_x == pytest.approx(traj.com[0, 0], abs=2e-3)
+    assert c["ground_force_r_pz"][0] > 0.0 > c["ground_force_l_pz"][0]  # z points right
+    pos = outputs.spring_positions(model, traj.q[:1])[0]
+    assert pos[:5, 0].min() <= c["ground_force_r_px"][0] <= pos[:5, 0].max()
+
+
+def test_metrics_are_the_hand_checked_numbers(model: JumpModel, run: Any) -> None:
+    traj, _, standing, out, m = run
+    assert traj.result.status == SimStatus.LIFTOFF
+    y, vy = traj.com[-1, 1], traj.com_vel[-1, 1]
+    assert vy > 0
+    assert m["jump_height_m"] == pytest.approx(y + vy**2 / (2 * G) - standing, abs=1e-12)
+    assert m["jump_height_m"] == pytest.approx(traj.result.ballistic_height() - standing,
+                                               abs=1e-6)
+    assert m["liftoff_time_s"] == traj.result.t_final
+    assert m["peak_vgrf_n"] == pytest.approx(traj.grf_total[:, 1].max())
+    assert m["peak_vgrf_n"] == pytest.approx(traj.result.peak_vgrf, rel=1e-9)
+    assert m["peak_foreaft_n"] == pytest.approx(np.abs(traj.grf_total[:, 0]).max())
+    assert m["liftoff_vcom_mps"] == pytest.approx(vy)
+    assert m["peak_acom_mps2"] == pytest.approx(m["peak_vgrf_n"] / model.mass - G)
+    q7 = np.degrees(traj.q[:, 6])
+    assert m["back_extension_deg"] == pytest.approx(q7[-1] - q7[0])
+    # excitation 0.05 + 0.75 t / 0.05 first exceeds 0.4 (half of 0.8) after 0.02333 s
+    dt = model.mj.opt.timestep
+    for name in EXTENSORS:
+        assert 0.05 * 7 / 15 < m[f"onset_{name}_s"] <= 0.05 * 7 / 15 + dt + 1e-12
+    assert m["onset_RF_s"] is None  # never above 0.05
+    assert m["proximal_to_distal"] is False  # all extensors start together
+    assert json.loads((out / "metrics.json").read_text()) == pytest.approx(m)
+
+
+def test_proximal_to_distal_when_the_plantarflexors_start_later(model: JumpModel,
+                                                                run: Any) -> None:
+    traj = run[0]
+    u = traj.excitation.copy()
+    late = traj.time > 0.1
+    for name in ("SOL_r", "GAS_r"):
+        j = model.muscle_names.index(name)
+        u[:, j] = np.where(late, u[:, j], 0.05)
+    m = outputs.jump_metrics(model, dataclasses.replace(traj, excitation=u), 1.0)
+    assert m["onset_SOL_s"] > 0.1 and m["proximal_to_distal"] is True
+
+
+def test_no_liftoff_has_no_liftoff_time(model: JumpModel) -> None:
+    traj = simulate(model, burst(model), equilibrium(model).state, t_end=0.03)
+    assert traj.result.status == SimStatus.T_END
+    m = outputs.jump_metrics(model, traj, standing_com_height(model))
+    assert m["liftoff_time_s"] is None and m["status"] == "t_end"
+    assert outputs.liftoff_time(traj) == pytest.approx(traj.time[-1])
+
+
+def test_history_json_round_trips(run: Any) -> None:
+    hist = json.loads((run[3] / "history.json").read_text())
+    assert [h["iteration"] for h in hist] == list(range(5))
+    assert hist[-1]["jump_height_m"] == pytest.approx(0.24)
+
+
+def test_paper_values_have_sources_and_match_the_metrics(run: Any) -> None:
+    m = run[4]
+    assert outputs.PAPER["jump_height_m"]["model"] == 0.369
+    for key, p in outputs.PAPER.items():
+        assert key in m and p["source"]
+        if p["subjects_min"] is not None and p["subjects_max"] is not None:
+            assert p["subjects_min"] <= p["model"] <= p["subjects_max"]
+
+
+def test_report_images_exist_and_table_has_the_paper(run: Any) -> None:
+    mpimg = pytest.importorskip("matplotlib.image")
+    out = run[3]
+    text = (out / "report.html").read_text()
+    srcs = re.findall(r'<img src="([^"]+)"', text)
+    assert len(srcs) >= 9 and all(s.endswith(".png") for s in srcs)
+    for s in srcs:
+        img = mpimg.imread(out / s)
+        assert img.shape[0] > 200 and img.shape[1] > 300, s
+        assert float(np.var(img[..., :3])) > 1e-3, s  # not a blank image
+    assert "http://" not in text and "https://" not in text and "<script" not in text
+    table = text[text.index("<h2>Comparison"):text.index("<h3>Table V")]
+    assert ">36.9<" in table and "33.0 – 41.0" in table
+    assert f">{100 * run[4]['jump_height_m']:.1f}<" in table
+    assert math.isfinite(run[4]["peak_vgrf_n"])
+
+
+def test_report_without_history(model: JumpModel, run: Any, tmp_path: Path,
+                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """An empty history leaves out the history plot; the plots are stubbed for speed."""
+    def stub(path: Path, *args: Any, **kwargs: Any) -> str:
+        path.write_bytes(b"png")
+        return path.name
+
+    for name in ("_plot_sticks", "_plot_excitations", "_plot_grf", "_plot_com",
+                 "_plot_angles", "_plot_history"):
+        monkeypatch.setattr(outputs, name, stub)
+    traj, ex, _, _, m = run
+    path = outputs.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
+    text = path.read_text()
+    assert "No optimizer history" in text and not (tmp_path / "optimizer_history.png").exists()
+    srcs = re.findall(r'<img src="([^"]+)"', text)
+    assert len(srcs) == 8 and all((tmp_path / s).is_file() for s in srcs)
