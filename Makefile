@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint typecheck contracts unit bench validate clean
+.PHONY: install run test lint typecheck contracts unit bench validate clean
 
 install: $(STAMP)
 
@@ -14,6 +14,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	$(PY) -c "from msk_model import native; print('compiled core:', native.build())"
 	touch $(STAMP)
+
+# The main job: solve the paper's problem on this machine (progress on stderr).
+run: install
+	$(VENV)/bin/msk solve examples/paper-squat-jump.json --out runs/paper-squat-jump
 
 lint: install
 	$(VENV)/bin/ruff check model services worker api cli tests tools $(wildcard benchmarks)

@@ -30,7 +30,7 @@ from msk_model.skeleton import (
 
 MSK_MAGIC = 7357.0
 MSK_VERSION = 1
-NUSERDATA = 20 + 30 + 17 + 1 + 1  # must equal MSK_NUSERDATA in csrc/msk_core.h
+NUSERDATA = 20 + 30 + 17 + 1 + 1 + 1  # must equal MSK_NUSERDATA in csrc/msk_core.h
 MAX_SPRINGS = 10
 GROUND_ACTUATOR = "ground_anchors"
 

@@ -62,6 +62,7 @@ class SQPOptions:
     qp_solver: str = "daqp"
     merit_mu: float = 10.0
     max_rejections: int = 12
+    max_restarts: int = 3  # quasi-Newton restarts after a stall, per solve
 
 
 @dataclass
@@ -77,6 +78,7 @@ class SQPState:
     radius: float
     iteration: int = 0
     evaluations: int = 0
+    restarts: int = 0
     status: Status = Status.RUNNING
     message: str = ""
     history: list[dict[str, Any]] = field(default_factory=list)
@@ -88,6 +90,7 @@ class SQPState:
         np.savez(tmp, x=self.x, c=self.c, g=self.g, A=self.A, B=self.B,
                  scalars=np.array([self.f, self.radius]))
         meta = {"iteration": self.iteration, "evaluations": self.evaluations,
+                "restarts": self.restarts,
                 "status": self.status.value, "message": self.message, "history": self.history}
         tmp.replace(path.with_suffix(".npz"))
         path.with_suffix(".json").write_text(json.dumps(meta, indent=1))
@@ -101,6 +104,7 @@ class SQPState:
         return cls(x=arrays["x"], f=float(arrays["scalars"][0]), c=arrays["c"], g=arrays["g"],
                    A=arrays["A"], B=arrays["B"], radius=float(arrays["scalars"][1]),
                    iteration=int(meta["iteration"]), evaluations=int(meta["evaluations"]),
+                   restarts=int(meta.get("restarts", 0)),
                    status=Status(meta["status"]), message=str(meta["message"]),
                    history=list(meta["history"]))
 
@@ -138,15 +142,21 @@ def projected_gradient(x: np.ndarray, g: np.ndarray, lb: np.ndarray, ub: np.ndar
     return float(np.max(np.abs(x - np.clip(x - g, lb, ub)))) if x.size else 0.0
 
 
+def _initial_hessian(g: np.ndarray, radius: float) -> np.ndarray:
+    """B0 = |g|_inf / radius I: the first unconstrained step just reaches the radius."""
+    scale = max(float(np.max(np.abs(g))) / radius, 1e-8) if g.size else 1.0
+    return scale * np.eye(g.size)
+
+
 def start(oracle: Oracle, x0: np.ndarray, lb: np.ndarray, ub: np.ndarray,
           options: SQPOptions) -> SQPState:
     """The state before the first iteration: value and gradient at x0."""
     x = np.clip(np.asarray(x0, dtype=np.float64), lb, ub)
     f, c = oracle.value(x)
     g, A = oracle.gradient(x)
-    scale = max(float(np.max(np.abs(g))) / options.trust_radius, 1e-8) if g.size else 1.0
     return SQPState(x=x, f=float(f), c=np.asarray(c, dtype=np.float64), g=g, A=A,
-                    B=scale * np.eye(x.size), radius=options.trust_radius, evaluations=1)
+                    B=_initial_hessian(g, options.trust_radius), radius=options.trust_radius,
+                    evaluations=1)
 
 
 def _solve_qp(state: SQPState, lb: np.ndarray, ub: np.ndarray, radius: float,
@@ -186,12 +196,20 @@ def iterate(oracle: Oracle, state: SQPState, lb: np.ndarray, ub: np.ndarray,
     mu = options.merit_mu
     merit0 = state.f + mu * _violation(state.c)
     radius = state.radius
-    for _rejection in range(options.max_rejections):
+    rejections = 0
+    while True:
+        if rejections >= options.max_rejections or radius < options.xtol:
+            # the quadratic model no longer predicts the objective: restart it
+            if state.restarts >= options.max_restarts:
+                break
+            state.restarts += 1
+            state.B = _initial_hessian(state.g, 0.5 * options.trust_radius)
+            radius = 0.5 * options.trust_radius
+            rejections = 0
+        rejections += 1
         p = _solve_qp(state, lb, ub, radius, options)
         if p is None or not np.any(p):
             radius *= 0.25
-            if radius < options.xtol:
-                break
             continue
         lin_c = state.c + state.A @ p if state.c.size else state.c
         pred = -(float(state.g @ p) + 0.5 * float(p @ state.B @ p)) + mu * (
@@ -225,12 +243,12 @@ def iterate(oracle: Oracle, state: SQPState, lb: np.ndarray, ub: np.ndarray,
             _check_convergence(state, lb, ub, options)
             return state
         radius *= 0.25 if rho < 0.0 or not np.isfinite(f_new) else 0.5
-        if radius < options.xtol:
-            break
     state.radius = radius
     state.status = Status.CONVERGED
-    state.message = (f"no acceptable step within the trust radius floor "
-                     f"{options.xtol:g}: converged to within the step tolerance")
+    pg = projected_gradient(state.x, state.g, lb, ub)
+    state.message = (f"no acceptable step above the trust radius floor {options.xtol:g} after "
+                     f"{state.restarts} quasi-Newton restarts (projected gradient {pg:.3g}): "
+                     f"converged to within the step tolerance")
     return state
 
 

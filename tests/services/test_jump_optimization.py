@@ -36,12 +36,16 @@ def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec
 def test_forward_differences_agree_with_central_differences(small_spec: ProblemSpec,
                                                             evaluator: LocalEvaluator) -> None:
     """On the components that matter (the largest), forward differences at the
-    spec's step agree with central differences at a tenth of it."""
-    oracle = JumpOracle(small_spec, evaluator)
+    spec's step agree with central differences at a tenth of it. The push is cut
+    at 0.25 s, before the feet leave the ground: contact events that make the
+    objective steep (a toe brushing the ground after lift-off) are not what this
+    checks."""
+    spec = small_spec.model_copy(update={"time_limit_s": 0.25})
+    oracle = JumpOracle(spec, evaluator)
     x = oracle.problem.initial_guess()
     g, _ = oracle.gradient(x)
     top = np.argsort(-np.abs(g))[:6]
-    h = small_spec.optimizer.fd_step / 10
+    h = spec.optimizer.fd_step / 10
     for i in top:
         lo, hi = x.copy(), x.copy()
         lo[i] = max(x[i] - h, 0.0)

@@ -213,7 +213,7 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
   double dga = g[5], dgb = g[6], kh = g[7], ch = g[8], mu = g[9];
   int nspring = (int)c[MSK_C_NSPRING];
   int gadr = m->actuator_actadr[(int)c[MSK_C_GROUNDACT]];
-  double fy_total = 0.0;
+  double fy_total = 0.0, fy_elastic = 0.0;
   int implicit = c[MSK_C_IMPLICIT_GROUND] != 0.0;
   int pull = c[MSK_C_GROUND_PULL] != 0.0;
   int nv = m->nv;
@@ -233,7 +233,9 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
 
     /* eq. 1: exponential spring, damping faded in near the ground */
     double gate = 1.0 / (1.0 + dga * exp_clamped(m, dgb * (pos[1] - g0)));
-    double fy = ga * exp_clamped(m, -gb * (pos[1] - y0)) - cy * v[1] * gate;
+    double elastic = ga * exp_clamped(m, -gb * (pos[1] - y0));
+    double fy = elastic - cy * v[1] * gate;
+    fy_elastic += elastic;
 
     /* eqs. 2-3: linear springs to anchors that slide at |F| = mu Fy */
     double x0 = d->act[gadr + 2 * s], z0 = d->act[gadr + 2 * s + 1];
@@ -284,6 +286,7 @@ MSK_API void msk_passive(const mjModel* m, mjData* d) {
     fy_total += fy;
   }
   d->userdata[MSK_U_FY] = fy_total;
+  d->userdata[MSK_U_FY_ELASTIC] = fy_elastic;
 
   /* The dampers were applied explicitly as -D v. For the stiff coupling of the
    * 1000 N s/m dampers with the light toes, replace that by the implicit
@@ -423,6 +426,8 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
   int nv = m->nv < MSK_MAX_NV ? m->nv : MSK_MAX_NV;
   for (int i = 0; i < nv; i++) { prev_v[i] = d->qvel[i]; prev_dv[i] = 0.0; flips[i] = 0; }
 
+  int lifted = 0;
+  double penalty_at_liftoff = 0.0;
   for (int step = 0;; step++) {
     /* positions and velocities at time t, with ground and ligament forces */
     set_controls(m, d, node_u, opt, nmus, mus0);
@@ -445,27 +450,39 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
                     res->nrec < opt->max_rec;
     int ending = d->time >= opt->t_end - 0.5 * dt || step >= opt->max_steps;
     int candidate = d->time >= opt->liftoff_min_t && fy < fy_liftoff;
-    if (recording || ending || candidate) mj_subtreeVel(m, d); /* only when needed */
+    if (recording || ending || candidate || lifted) mj_subtreeVel(m, d); /* only when needed */
     if (recording) record_frame(m, d, rec + (size_t)(res->nrec++) * recsize, nmus, mus0);
 
     res->t_final = d->time;
     res->steps = step;
-    if (res->t_liftoff < 0.0 && candidate && d->subtree_linvel[4] > 0.0)
+    /* lift-off, t_f: the first instant the total vertical force is below the
+     * threshold while the centre of mass rises. Eq. 11 integrates to t_f. The
+     * run goes on (a toe may still brush the ground) until eq. 10 is exact. */
+    if (!lifted && candidate && d->subtree_linvel[4] > 0.0) {
+      lifted = 1;
       res->t_liftoff = d->time;
-    if (res->t_liftoff >= 0.0) {
-      /* after lift-off, run on until the residual spring force is negligible, the
-       * apex, or renewed contact, so that eq. 10 (exact once no force acts) does
-       * not jump with the step at which lift-off was detected */
-      if (!candidate || fabs(fy) < fy_stop || d->subtree_linvel[4] <= 0.0) {
-        if (!candidate) mj_subtreeVel(m, d);
-        res->status = MSK_ST_LIFTOFF;
-        snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s", res->t_liftoff);
-        break;
-      }
+      penalty_at_liftoff = res->penalty_integral;
+    }
+    if (lifted && (d->userdata[MSK_U_FY_ELASTIC] < fy_stop || d->subtree_linvel[4] <= 0.0)) {
+      /* the springs are too high to push (their force is below fy_stop even at
+       * rest), or this is the apex: eq. 10 is exact from here on, and does not
+       * jump with the step at which the force crossed the lift-off threshold */
+      if (!candidate) mj_subtreeVel(m, d);
+      res->penalty_integral = penalty_at_liftoff;
+      res->status = MSK_ST_LIFTOFF;
+      snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s", res->t_liftoff);
+      break;
     }
     if (ending) {
-      res->status = MSK_ST_TEND;
-      snprintf(res->message, sizeof(res->message), "time limit t = %.4f s", d->time);
+      if (lifted) { /* in the air at the time limit: eq. 10 holds from here */
+        res->penalty_integral = penalty_at_liftoff;
+        res->status = MSK_ST_LIFTOFF;
+        snprintf(res->message, sizeof(res->message), "lift-off at t = %.4f s (time limit "
+                 "reached in the air)", res->t_liftoff);
+      } else {
+        res->status = MSK_ST_TEND;
+        snprintf(res->message, sizeof(res->message), "time limit t = %.4f s", d->time);
+      }
       break;
     }
 

@@ -42,7 +42,8 @@
 #define MSK_MAX_LIG 17
 #define MSK_U_LIGSQ (MSK_U_LIG + MSK_MAX_LIG)          /* sum of squared ligament torques */
 #define MSK_U_FY (MSK_U_LIGSQ + 1)                     /* total vertical ground force */
-#define MSK_NUSERDATA (MSK_U_FY + 1)
+#define MSK_U_FY_ELASTIC (MSK_U_FY + 1)  /* its elastic part: what the springs could push */
+#define MSK_NUSERDATA (MSK_U_FY_ELASTIC + 1)
 
 /* muscle dynprm layout */
 #define MSK_P_F0 0
@@ -81,7 +82,7 @@ typedef struct {
   double t_liftoff;     /* first time the feet bore no load (below MSK_C_LIFTOFF_FY); -1 */
   double com_y;         /* whole-body centre-of-mass height at t_final */
   double com_vy;        /* its vertical velocity at t_final */
-  double penalty_integral; /* integral of the summed squared ligament torques */
+  double penalty_integral; /* integral of the summed squared ligament torques, to lift-off */
   double peak_fy;       /* peak total vertical ground force */
   int nrec;             /* frames recorded */
   int nsaved;           /* states saved at save_times */
