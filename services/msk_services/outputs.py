@@ -271,10 +271,17 @@ def write_sto(path: Path, model: JumpModel, traj: Trajectory) -> dict[str, Path]
 
 
 def liftoff_time(traj: Trajectory) -> float:
-    """The report's time origin: ``result.t_final`` at lift-off, else the last frame."""
-    if traj.result.status == SimStatus.LIFTOFF:
-        return float(traj.result.t_final)
+    """The report's time origin: the lift-off instant (``result.liftoff_time``; the run
+    goes on a little until eq. 10 is exact), else the last frame."""
+    if traj.result.status == SimStatus.LIFTOFF and traj.result.liftoff_time is not None:
+        return float(traj.result.liftoff_time)
     return float(traj.time[-1])
+
+
+def liftoff_frame(traj: Trajectory) -> int:
+    """Index of the last recorded frame at or before the lift-off instant."""
+    t = liftoff_time(traj)
+    return max(int(np.searchsorted(traj.time, t + 1e-9, side="right")) - 1, 0)
 
 
 ONSET_MIN_PEAK = 0.1  # a muscle whose excitation never reaches this is never "on"
@@ -295,23 +302,26 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
                  onset_fraction: float = 0.5) -> dict[str, Any]:
     """The numbers of the paper's Results section for ``traj`` (SI units; angles in deg).
 
-    Keys of :data:`PAPER`: ``jump_height_m`` (eq. 10 on the final frame,
-    y + max(vy, 0)^2 / 2g, minus ``standing_com_height``), ``liftoff_time_s`` (t_final at
-    lift-off, else None), ``peak_vgrf_n`` (max total vertical ground force),
-    ``peak_foreaft_n`` (max |total fore-aft force|), ``liftoff_vcom_mps`` (COM vertical
-    velocity at the final frame), ``peak_acom_mps2`` (max of ``traj.com_acc`` y),
-    ``back_extension_deg`` (q7 at the final frame minus q7 at the first; extension > 0).
+    Keys of :data:`PAPER`: ``jump_height_m`` (eq. 10 on the final frame, where no spring
+    can push any more: y + max(vy, 0)^2 / 2g, minus ``standing_com_height``),
+    ``liftoff_time_s`` (the lift-off instant, else None), ``peak_vgrf_n`` (max total
+    vertical ground force), ``peak_foreaft_n`` (max |total fore-aft force|),
+    ``liftoff_vcom_mps`` (COM vertical velocity at lift-off), ``peak_acom_mps2`` (max of
+    ``traj.com_acc`` y), ``back_extension_deg`` (q7 at lift-off minus q7 at the first
+    frame; extension > 0).
     Also ``onset_<M>_s`` for :data:`ONSET_MUSCLES` (right-side excitation, s from the
     start, see :func:`onset_time`; None for a muscle never above ``ONSET_MIN_PEAK``),
     ``onset_GMAX_s`` (earlier of GMAXL/GMAXM), ``proximal_to_distal`` (every one of
     :data:`PROXIMAL` has an onset strictly before each of :data:`DISTAL`; a distal muscle
     that never turns on counts as later), and context: ``status``, ``t_final_s``,
     ``standing_com_height_m``, ``liftoff_com_height_m``, ``peak_foreaft_signed_n``,
-    ``penalty_integral``, ``mass_kg``, and ``<coord>_final_deg`` for the right hip
+    ``penalty_integral``, ``mass_kg``, and ``<coord>_liftoff_deg`` for the right hip
     flexion, knee and ankle angles.
     """
-    y, vy = float(traj.com[-1, 1]), float(traj.com_vel[-1, 1])
-    peak_height = y + max(vy, 0.0) ** 2 / (2.0 * G)
+    y_end, vy_end = float(traj.com[-1, 1]), float(traj.com_vel[-1, 1])
+    peak_height = y_end + max(vy_end, 0.0) ** 2 / (2.0 * G)
+    k = liftoff_frame(traj)
+    y, vy = float(traj.com[k, 1]), float(traj.com_vel[k, 1])
     grf = traj.grf_total
     ifx = int(np.argmax(np.abs(grf[:, 0])))
     qp = model.to_paper_units(traj.q)
@@ -319,12 +329,12 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     status = traj.result.status
     out: dict[str, Any] = {
         "jump_height_m": peak_height - float(standing_com_height),
-        "liftoff_time_s": float(traj.result.t_final) if status == SimStatus.LIFTOFF else None,
+        "liftoff_time_s": traj.result.liftoff_time if status == SimStatus.LIFTOFF else None,
         "peak_vgrf_n": float(np.max(grf[:, 1])),
         "peak_foreaft_n": float(abs(grf[ifx, 0])),
         "liftoff_vcom_mps": vy,
         "peak_acom_mps2": float(np.max(traj.com_acc[:, 1])),
-        "back_extension_deg": float(qp[-1, col["lumbar_extension"]]
+        "back_extension_deg": float(qp[k, col["lumbar_extension"]]
                                     - qp[0, col["lumbar_extension"]]),
         "status": str(status.value),
         "t_final_s": float(traj.result.t_final),
@@ -335,7 +345,7 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
         "mass_kg": float(model.mass),
     }
     for c in ("hip_flexion_r", "knee_angle_r", "ankle_angle_r"):
-        out[f"{c}_final_deg"] = float(qp[-1, col[c]])
+        out[f"{c}_liftoff_deg"] = float(qp[k, col[c]])
     mcol = {n: i for i, n in enumerate(model.muscle_names)}
     onsets: dict[str, float | None] = {}
     for m in ONSET_MUSCLES:

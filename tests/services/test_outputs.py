@@ -133,14 +133,19 @@ def test_metrics_are_the_hand_checked_numbers(model: JumpModel, run: Any) -> Non
     assert m["jump_height_m"] == pytest.approx(y + vy**2 / (2 * G) - standing, abs=1e-12)
     assert m["jump_height_m"] == pytest.approx(traj.result.ballistic_height() - standing,
                                                abs=1e-6)
-    assert m["liftoff_time_s"] == traj.result.t_final
+    assert m["liftoff_time_s"] == traj.result.liftoff_time
+    assert traj.result.liftoff_time is not None
+    assert traj.result.liftoff_time <= traj.result.t_final
+    k = outputs.liftoff_frame(traj)
+    assert traj.time[k] <= traj.result.liftoff_time < traj.time[k] + 1e-9 + (
+        traj.time[1] - traj.time[0])
     assert m["peak_vgrf_n"] == pytest.approx(traj.grf_total[:, 1].max())
     assert m["peak_vgrf_n"] == pytest.approx(traj.result.peak_vgrf, rel=1e-9)
     assert m["peak_foreaft_n"] == pytest.approx(np.abs(traj.grf_total[:, 0]).max())
-    assert m["liftoff_vcom_mps"] == pytest.approx(vy)
+    assert m["liftoff_vcom_mps"] == pytest.approx(traj.com_vel[k, 1])
     assert m["peak_acom_mps2"] == pytest.approx(m["peak_vgrf_n"] / model.mass - G)
     q7 = np.degrees(traj.q[:, 6])
-    assert m["back_extension_deg"] == pytest.approx(q7[-1] - q7[0])
+    assert m["back_extension_deg"] == pytest.approx(q7[k] - q7[0])
     # excitation 0.05 + 0.75 t / 0.05 first exceeds 0.4 (half of 0.8) after 0.02333 s
     dt = model.mj.opt.timestep
     for name in EXTENSORS:
