@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -111,9 +112,28 @@ def cmd_bench_sim(args: argparse.Namespace) -> int:
 
 
 def _evaluator(args: argparse.Namespace) -> Any:
-    from msk_services.evaluators import LocalEvaluator
+    broker = getattr(args, "broker", None)
+    if not broker:
+        from msk_services.evaluators import LocalEvaluator
 
-    return LocalEvaluator(args.workers)
+        return LocalEvaluator(args.workers)
+    from msk_worker.evaluator import CeleryEvaluator
+
+    settings = _worker_settings(args)
+    settings.check_broker()
+    ev = CeleryEvaluator.connect(settings, workers=args.workers)
+    if ev.answering == 0:
+        print(f"msk: no worker answers on queue {ev.queue!r} yet; messages wait there "
+              f"until one starts (msk worker --broker ...)", file=sys.stderr)
+    return ev
+
+
+def _worker_settings(args: argparse.Namespace, **overrides: Any) -> Any:
+    """Worker settings from the environment (read here, at the entry point),
+    with the command line's broker and overrides on top."""
+    from msk_worker.settings import WorkerSettings
+
+    return WorkerSettings.from_env(broker_url=getattr(args, "broker", None), **overrides)
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -181,6 +201,28 @@ def cmd_bench_iteration(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_worker(args: argparse.Namespace) -> int:
+    from msk_worker.run import run_worker
+
+    queues = [q for q in (args.queues or "").split(",") if q] or None
+    settings = _worker_settings(args, threads=args.threads)
+    run_worker(settings, concurrency=args.concurrency, queues=queues, hostname=args.hostname,
+               loglevel=args.loglevel)
+    return 0
+
+
+def cmd_bench_distributed(args: argparse.Namespace) -> int:
+    from msk_services.spec import ProblemSpec, load_spec
+    from msk_worker.bench import bench_distributed
+
+    spec = load_spec(Path(args.spec)) if args.spec else ProblemSpec()
+    settings = _worker_settings(args)
+    settings.check_broker()
+    _emit(bench_distributed(spec, settings, workers=args.workers, threads=args.threads,
+                            rounds=args.rounds), args.json)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="msk", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -205,12 +247,30 @@ def build_parser() -> argparse.ArgumentParser:
     solve = sub.add_parser("solve", help="solve a jump problem (SQP) on this machine")
     solve.add_argument("spec", help="problem spec JSON, e.g. examples/paper-squat-jump.json")
     solve.add_argument("--out", required=True, help="run directory")
-    solve.add_argument("--workers", type=int, default=None, help="threads (default: all)")
+    solve.add_argument("--workers", type=int, default=None,
+                       help="threads (default: all); with --broker, the worker processes to "
+                            "spread each batch over (default: those answering)")
+    solve.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),
+                       help="Redis URL: run the SQP here and the simulations on Celery "
+                            "workers (default: $MSK_BROKER_URL; unset: this machine)")
     solve.add_argument("--max-iter", type=int, default=None)
     solve.add_argument("--resume", action="store_true", help="continue the run in --out")
     solve.add_argument("--json", action="store_true")
     solve.add_argument("--quiet", action="store_true", help="no progress bar")
     solve.set_defaults(func=cmd_solve)
+
+    wk = sub.add_parser("worker", help="a Celery worker serving simulation batches")
+    wk.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),
+                    help="Redis URL (default: $MSK_BROKER_URL, else local Redis)")
+    wk.add_argument("--concurrency", type=int, default=None,
+                    help="worker processes (default: one per core)")
+    wk.add_argument("--threads", type=int, default=None,
+                    help="simulation threads per process (default: cores / concurrency)")
+    wk.add_argument("--queues", default=None,
+                    help="comma-separated queues (default: $MSK_QUEUE or msk.simulations)")
+    wk.add_argument("--hostname", default=None, help="node name, e.g. w1@%%h")
+    wk.add_argument("--loglevel", default="INFO")
+    wk.set_defaults(func=cmd_worker)
 
     bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
                                                                      required=True)
@@ -219,6 +279,16 @@ def build_parser() -> argparse.ArgumentParser:
     bi.add_argument("--workers", type=int, default=None)
     bi.add_argument("--json", action="store_true")
     bi.set_defaults(func=cmd_bench_iteration)
+    bd = bench.add_parser("distributed", help="Celery workers on this machine vs local "
+                                              "threads, on the same iterations")
+    bd.add_argument("--workers", type=int, required=True, help="worker processes")
+    bd.add_argument("--threads", type=int, default=1, help="threads per worker process")
+    bd.add_argument("--spec", default=None, help="problem spec (default: the paper's)")
+    bd.add_argument("--rounds", type=int, default=2, help="iterations timed")
+    bd.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),
+                    help="Redis URL (default: $MSK_BROKER_URL, else local Redis)")
+    bd.add_argument("--json", action="store_true")
+    bd.set_defaults(func=cmd_bench_distributed)
     bs = bench.add_parser("sim", help="integration steps per second")
     bs.add_argument("--json", action="store_true")
     bs.add_argument("--threads", type=int, default=None)
@@ -232,11 +302,12 @@ def main(argv: list[str] | None = None) -> int:
     from msk_model.model import ModelError
     from msk_services.solve import RunDirError
     from msk_services.spec import SpecError
+    from msk_worker.settings import SettingsError
 
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ModelError, SpecError, RunDirError) as exc:
+    except (ModelError, SpecError, RunDirError, SettingsError) as exc:
         print(f"msk: error: {exc}", file=sys.stderr)
         return 2
 

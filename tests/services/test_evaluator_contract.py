@@ -1,5 +1,6 @@
-"""The evaluator contract, run against every implementation (the Celery one
-joins in the distributed issue)."""
+"""The evaluator contract, run against every implementation: serial, local
+threads, and Celery (two real worker processes on a real Redis; skipped, with
+the reason, where no Redis answers)."""
 
 from __future__ import annotations
 
@@ -19,10 +20,18 @@ from msk_services.evaluators import (
 )
 from msk_services.spec import ProblemSpec
 
+
+def _celery() -> Evaluator:
+    from tests.worker.harness import ClusterEvaluator
+
+    return ClusterEvaluator(2)
+
+
 IMPLEMENTATIONS = {
     "serial": SerialEvaluator,
     "local-2-threads": lambda: LocalEvaluator(2),
     "local-3-threads": lambda: LocalEvaluator(3),
+    "celery-2-workers": _celery,
 }
 
 

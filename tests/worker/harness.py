@@ -1,0 +1,126 @@
+"""Real Redis, real worker processes: what the distributed tests (and the
+evaluator contract suite) start and tear down.
+
+Every cluster gets a queue and a key namespace of its own (``msk-test-<tag>``),
+so tests never see each other's messages, and its keys are deleted at the end.
+The broker is ``$MSK_TEST_BROKER_URL`` or the local Redis.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+import uuid
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from msk_worker.celery_app import create_app
+from msk_worker.evaluator import CeleryEvaluator
+from msk_worker.local import LocalWorkers, purge_namespace
+from msk_worker.settings import WorkerSettings
+
+BROKER = os.environ.get("MSK_TEST_BROKER_URL", "redis://127.0.0.1:6379/0")
+
+
+def broker_reachable(url: str = BROKER) -> bool:
+    import redis
+
+    try:
+        client = redis.Redis.from_url(url, socket_connect_timeout=0.5, socket_timeout=0.5)
+        try:
+            return bool(client.ping())
+        finally:
+            client.close()
+    except (redis.RedisError, OSError):
+        return False
+
+
+def require_broker() -> None:
+    if not broker_reachable():
+        pytest.skip(f"no Redis at {BROKER} (start one: redis-server --port 6379, or set "
+                    f"MSK_TEST_BROKER_URL); the distributed tests need a real broker")
+
+
+def fresh_settings(**overrides: Any) -> WorkerSettings:
+    tag = f"msk-test-{uuid.uuid4().hex[:8]}"
+    return WorkerSettings(**{"broker_url": BROKER, "queue": tag, "namespace": tag, **overrides})
+
+
+class Cluster:
+    """``count`` single-process, single-thread workers on a queue of their own."""
+
+    def __init__(self, count: int, *, log_dir: Path | None = None, threads: int = 1,
+                 settings: WorkerSettings | None = None) -> None:
+        if settings is None:
+            require_broker()
+        self.settings = settings or fresh_settings()
+        self.app = create_app(self.settings)
+        self.workers = LocalWorkers(self.settings, count, threads=threads, log_dir=log_dir)
+        self.workers.start()
+        try:
+            self.workers.wait_ready(self.app)
+        except BaseException:
+            self.close()
+            raise
+
+    def evaluator(self, **options: Any) -> CeleryEvaluator:
+        return CeleryEvaluator(self.app, workers=self.workers.count * self.workers.concurrency,
+                               **options)
+
+    def close(self) -> None:
+        self.workers.stop()
+        self.app.close()
+        purge_namespace(self.settings)
+
+
+class PrivateRedis:
+    """A redis-server of the test's own on a free port, that the test may kill and
+    restart (it keeps nothing on disk, like a restarted broker without persistence)."""
+
+    def __init__(self) -> None:
+        import shutil
+        import socket
+
+        exe = shutil.which("redis-server")
+        if exe is None:
+            pytest.skip("no redis-server binary here to run a private broker")
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            self.port = int(s.getsockname()[1])
+        self.exe = exe
+        self.url = f"redis://127.0.0.1:{self.port}/0"
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.start()
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen([self.exe, "--port", str(self.port), "--bind", "127.0.0.1",
+                                      "--save", "", "--appendonly", "no"],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.monotonic() + 10
+        while not broker_reachable(self.url):
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"private redis-server on port {self.port} did not start")
+            time.sleep(0.05)
+
+    def kill(self) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait(10)
+
+    def close(self) -> None:
+        self.kill()
+
+
+class ClusterEvaluator(CeleryEvaluator):
+    """A Celery evaluator that brings its workers and takes them down on close()."""
+
+    def __init__(self, count: int = 2) -> None:
+        self.cluster = Cluster(count)
+        super().__init__(self.cluster.app, workers=count)
+
+    def close(self) -> None:
+        super().close()
+        self.cluster.close()

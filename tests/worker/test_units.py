@@ -1,0 +1,102 @@
+"""The pieces of distributed evaluation that need no broker: payloads, settings,
+message sizing, the task body."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from msk_services.evaluators import Batch, Evaluation
+from msk_services.problem import Outcome
+from msk_worker.celery_app import create_app
+from msk_worker.codec import decode_batch, decode_evaluations, encode_batch, encode_evaluations
+from msk_worker.evaluator import CeleryEvaluator
+from msk_worker.settings import SettingsError, WorkerSettings
+from msk_worker.tasks import evaluate_payload
+
+
+def _outcome(**kw: object) -> Outcome:
+    base: dict[str, object] = dict(objective=0.1, jump_height_m=0.11, penalty=0.01,
+                                   liftoff_time_s=0.3, peak_vgrf_n=1500.0, status="liftoff",
+                                   message="lift-off at t = 0.3 s", steps=1500)
+    return Outcome(**{**base, **kw})  # type: ignore[arg-type]
+
+
+def test_payloads_are_json_and_exact_to_the_bit() -> None:
+    import json
+
+    rng = np.random.default_rng(1)
+    saved = rng.standard_normal((4, 7))
+    evs = [Evaluation(_outcome(objective=float(rng.random()) / 3), saved),
+           Evaluation(_outcome(objective=-np.inf, liftoff_time_s=None, status="diverged",
+                               message="diverged at t = 0.1 s")),
+           Evaluation(_outcome(jump_height_m=5e-324, steps=0))]
+    back = decode_evaluations(json.loads(json.dumps(encode_evaluations(evs))))
+    assert [e.outcome for e in back] == [e.outcome for e in evs]
+    assert np.array_equal(back[0].saved_states, saved) and back[1].saved_states is None
+    batch = Batch(rng.random((5, 3)), rng.random((5, 2)), np.arange(5.0), None, rng.random(5),
+                  save_states=True)
+    part = decode_batch(json.loads(json.dumps(encode_batch(batch, np.array([4, 1])))))
+    assert np.array_equal(part.controls, batch.controls[[4, 1]])
+    assert np.array_equal(part.start_states, batch.start_states[[4, 1]])  # type: ignore[index]
+    assert part.start_penalty is None and part.save_states
+
+
+def test_settings_come_from_the_environment_and_name_what_is_wrong() -> None:
+    s = WorkerSettings.from_env({"MSK_BROKER_URL": "redis://h:1/2", "MSK_QUEUE": "q",
+                                 "MSK_WORKER_THREADS": "3", "MSK_NAMESPACE": "ns"},
+                                broker_url=None)
+    assert (s.broker_url, s.backend_url, s.queue, s.threads) == ("redis://h:1/2",) * 2 + ("q", 3)
+    assert WorkerSettings.from_env(s.to_env()) == s
+    assert WorkerSettings.from_env({}, broker_url="redis://x:6379/0").broker_url == \
+        "redis://x:6379/0"
+    with pytest.raises(SettingsError, match="MSK_WORKER_THREADS"):
+        WorkerSettings.from_env({"MSK_WORKER_THREADS": "many"})
+    with pytest.raises(SettingsError, match="broker_url"):
+        WorkerSettings(broker_url="amqp://guest@localhost//")
+    with pytest.raises(SettingsError, match="visibility_timeout_s"):
+        WorkerSettings(task_time_limit_s=2000.0, visibility_timeout_s=3600.0)
+
+
+def test_celery_is_configured_for_json_late_acks_and_one_message_at_a_time() -> None:
+    conf = create_app(WorkerSettings(namespace="ns")).conf
+    assert conf.task_serializer == conf.result_serializer == "json"
+    assert list(conf.accept_content) == ["json"]
+    assert conf.task_acks_late and conf.worker_prefetch_multiplier == 1
+    assert conf.task_time_limit * 2 <= conf.broker_transport_options["visibility_timeout"]
+    assert conf.task_soft_time_limit < conf.task_time_limit and conf.result_expires > 0
+    assert conf.broker_transport_options["global_keyprefix"] == "ns:"
+    assert conf.result_backend_transport_options["global_keyprefix"] == "ns:"
+
+
+def test_messages_interleave_the_batch_and_carry_enough_work() -> None:
+    ev = CeleryEvaluator(create_app(WorkerSettings()), workers=4, message_s=2.0)
+    first = ev.split(10)
+    assert len(first) == 4  # no cost known yet: one message per worker
+    ev._sim_s, ev._threads = 0.05, 2  # 0.05 thread-seconds a simulation, 2 threads a worker
+    parts = ev.split(432)
+    assert np.array_equal(np.sort(np.concatenate(parts)), np.arange(432))
+    assert all(np.all(np.diff(p) == len(parts)) for p in parts)  # interleaved
+    least = math.ceil(2.0 * 2 / 0.05)
+    assert all(len(p) >= least for p in parts) and len(parts) == 432 // least
+    ev._sim_s = 0.5  # dear simulations: at most two messages per worker
+    assert len(ev.split(432)) == 8
+    assert [len(p) for p in ev.split(1)] == [1]
+
+
+def test_the_task_reports_a_bad_batch_instead_of_failing() -> None:
+    out = evaluate_payload('{"nodes": 1}', encode_batch(Batch(np.zeros((1, 27)))), threads=1)
+    assert out["kind"] == "ValidationError" and "nodes" in out["error"]
+
+
+def test_an_unreachable_broker_is_named_without_its_password() -> None:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed once the block ends: nothing listens there
+    settings = WorkerSettings(broker_url=f"redis://user:secret@127.0.0.1:{port}/0")
+    with pytest.raises(SettingsError, match=rf"broker at redis://user:\*\*\*@127.0.0.1:{port}/0"):
+        settings.check_broker(timeout_s=0.5)

@@ -1,0 +1,173 @@
+"""Worker and coordinator settings: defaults in code, read from the environment
+once, at an entry point (``from_env``), and turned into Celery configuration.
+
+Environment (all optional except the broker where there is no local Redis):
+
+- ``MSK_BROKER_URL``: Redis broker, default ``redis://127.0.0.1:6379/0``.
+- ``MSK_RESULT_BACKEND``: Redis result backend, default the broker URL.
+- ``MSK_QUEUE``: the simulation queue, default ``msk.simulations``.
+- ``MSK_NAMESPACE``: prefix of every broker and result key, so that several
+  deployments (or test runs) can share one Redis; default none.
+- ``MSK_WORKER_THREADS``: simulation threads per worker process; default the
+  process's cores divided by the worker's concurrency.
+- ``MSK_TASK_TIME_LIMIT_S``: hard limit of one message's work (default 600 s;
+  the soft limit is 90 % of it). Must stay below half the broker's visibility
+  timeout (``MSK_VISIBILITY_TIMEOUT_S``, default 3600 s) so that a message
+  still being worked on is never handed to a second worker by the broker.
+- ``MSK_RESULT_EXPIRES_S``: results left uncollected expire after this (3600 s).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+DEFAULT_BROKER = "redis://127.0.0.1:6379/0"
+DEFAULT_QUEUE = "msk.simulations"
+TASK_NAME = "msk.evaluate_batch"
+
+
+class SettingsError(ValueError):
+    """A setting that cannot be used; the message names it."""
+
+
+def _redact(url: str) -> str:
+    """``url`` without its password."""
+    return re.sub(r"://([^:/@]*):[^@/]*@", r"://\1:***@", url)
+
+
+@dataclass(frozen=True)
+class WorkerSettings:
+    """Everything a worker or a coordinator needs to reach the others."""
+
+    broker_url: str = DEFAULT_BROKER
+    result_backend: str | None = None
+    queue: str = DEFAULT_QUEUE
+    namespace: str = ""
+    threads: int | None = None
+    task_time_limit_s: float = 600.0
+    visibility_timeout_s: float = 3600.0
+    result_expires_s: float = 3600.0
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("broker_url", "result_backend"):
+            url = getattr(self, name)
+            if url is not None and not url.startswith(("redis://", "rediss://", "redis+socket://")):
+                raise SettingsError(f"{name} must be a redis:// URL, got {url!r}")
+        if not re.fullmatch(r"[A-Za-z0-9_.:-]+", self.queue):
+            raise SettingsError(f"queue must be a plain name ([A-Za-z0-9_.:-]), got "
+                                f"{self.queue!r}")
+        if self.namespace and not re.fullmatch(r"[A-Za-z0-9_.-]+", self.namespace):
+            raise SettingsError(f"namespace must be a plain name, got {self.namespace!r}")
+        if self.threads is not None and self.threads < 1:
+            raise SettingsError(f"threads must be >= 1, got {self.threads}")
+        if not 0 < self.task_time_limit_s <= self.visibility_timeout_s / 2:
+            raise SettingsError(
+                f"task_time_limit_s ({self.task_time_limit_s}) must be positive and at most "
+                f"half of visibility_timeout_s ({self.visibility_timeout_s})")
+        if self.result_expires_s <= 0:
+            raise SettingsError("result_expires_s must be positive")
+
+    @classmethod
+    def from_env(cls, env: Mapping[str, str] | None = None, **overrides: Any) -> WorkerSettings:
+        """Settings from ``env`` (default ``os.environ``); ``overrides`` that are
+        not None win (command-line options)."""
+        env = os.environ if env is None else env
+        values: dict[str, Any] = {}
+        names = {"broker_url": "MSK_BROKER_URL", "result_backend": "MSK_RESULT_BACKEND",
+                 "queue": "MSK_QUEUE", "namespace": "MSK_NAMESPACE"}
+        for attr, var in names.items():
+            if env.get(var):
+                values[attr] = env[var]
+        numbers = {"threads": ("MSK_WORKER_THREADS", int),
+                   "task_time_limit_s": ("MSK_TASK_TIME_LIMIT_S", float),
+                   "visibility_timeout_s": ("MSK_VISIBILITY_TIMEOUT_S", float),
+                   "result_expires_s": ("MSK_RESULT_EXPIRES_S", float)}
+        for attr, (var, kind) in numbers.items():
+            if env.get(var):
+                try:
+                    values[attr] = kind(env[var])
+                except ValueError as exc:
+                    raise SettingsError(f"{var} must be a number, got {env[var]!r}") from exc
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls(**values)
+
+    def to_env(self) -> dict[str, str]:
+        """The environment that ``from_env`` reads back as these settings."""
+        env = {"MSK_BROKER_URL": self.broker_url, "MSK_QUEUE": self.queue,
+               "MSK_TASK_TIME_LIMIT_S": repr(self.task_time_limit_s),
+               "MSK_VISIBILITY_TIMEOUT_S": repr(self.visibility_timeout_s),
+               "MSK_RESULT_EXPIRES_S": repr(self.result_expires_s)}
+        if self.result_backend:
+            env["MSK_RESULT_BACKEND"] = self.result_backend
+        if self.namespace:
+            env["MSK_NAMESPACE"] = self.namespace
+        if self.threads is not None:
+            env["MSK_WORKER_THREADS"] = str(self.threads)
+        return env
+
+    def check_broker(self, *, timeout_s: float = 2.0) -> None:
+        """Raise SettingsError naming the URL when the broker or the result backend
+        does not answer a PING within ``timeout_s``."""
+        import redis
+
+        for name, url in (("broker", self.broker_url), ("result backend", self.backend_url)):
+            try:
+                client = redis.Redis.from_url(url, socket_connect_timeout=timeout_s,
+                                              socket_timeout=timeout_s)
+                try:
+                    client.ping()
+                finally:
+                    client.close()
+            except (redis.RedisError, OSError, ValueError) as exc:
+                raise SettingsError(f"cannot reach the {name} at {_redact(url)}: {exc}") from exc
+
+    @property
+    def backend_url(self) -> str:
+        return self.result_backend or self.broker_url
+
+    @property
+    def key_prefix(self) -> str:
+        return f"{self.namespace}:" if self.namespace else ""
+
+    def celery_config(self) -> dict[str, Any]:
+        """Celery settings (see docs/decisions/0011-celery.md for each choice)."""
+        transport: dict[str, Any] = {"visibility_timeout": self.visibility_timeout_s}
+        backend_transport: dict[str, Any] = {}
+        if self.namespace:
+            transport["global_keyprefix"] = self.key_prefix
+            backend_transport["global_keyprefix"] = self.key_prefix
+        return {
+            "broker_url": self.broker_url,
+            "result_backend": self.backend_url,
+            "broker_transport_options": transport,
+            "result_backend_transport_options": backend_transport,
+            "broker_connection_retry_on_startup": True,
+            # JSON only: a message is data (spec JSON, base64 arrays), never code
+            "task_serializer": "json",
+            "result_serializer": "json",
+            "accept_content": ["json"],
+            "result_accept_content": ["json"],
+            # a message is acknowledged when its work is done, one at a time per process
+            "task_acks_late": True,
+            "worker_prefetch_multiplier": 1,
+            # on Redis, prefetch counts are approximate: never reserve more than the pool
+            "worker_disable_prefetch": True,
+            # a crashed process fails its task (the coordinator resubmits), rather than
+            # requeueing a message that may crash every worker it reaches
+            "task_reject_on_worker_lost": False,
+            "task_time_limit": self.task_time_limit_s,
+            "task_soft_time_limit": 0.9 * self.task_time_limit_s,
+            "result_expires": self.result_expires_s,
+            "result_extended": False,
+            "task_default_queue": self.queue,
+            "task_create_missing_queues": True,
+            "task_track_started": False,
+            "worker_send_task_events": False,
+            "worker_cancel_long_running_tasks_on_connection_loss": True,
+            **dict(self.extra),
+        }

@@ -1,0 +1,73 @@
+"""The worker's one task: evaluate a batch of simulations of a spec.
+
+A message carries the spec's JSON and a batch payload (msk_worker.codec) and
+comes back as small results: outcomes, and saved states only when the batch
+asks for them (the nominal). Each worker process keeps one LocalEvaluator on
+its threads, and problem_for keeps one model per model configuration, so the
+model is built once per process, on the first message that needs it.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from functools import lru_cache
+from typing import Any
+
+from celery import Celery
+
+from msk_services.evaluators import EvaluationError, LocalEvaluator, problem_for
+from msk_services.spec import ProblemSpec
+from msk_worker.codec import Payload, decode_batch, encode_evaluations
+from msk_worker.settings import TASK_NAME
+
+_EVALUATORS: dict[int, LocalEvaluator] = {}
+
+
+@lru_cache(maxsize=16)
+def _spec(spec_json: str) -> ProblemSpec:
+    return ProblemSpec.model_validate_json(spec_json)
+
+
+def evaluate_payload(spec_json: str, batch: Payload, *, threads: int) -> Payload:
+    """Outcomes of ``batch`` for the spec in ``spec_json`` on ``threads`` threads.
+
+    Returns {"evaluations", "sim_s", "load_s", "wall_s", "threads", "pid", "host"} (load_s:
+    building the model, on a process's first message of it), or {"error",
+    "kind"} for a batch or spec that cannot be evaluated (retried by no one).
+    """
+    t0 = time.perf_counter()
+    try:
+        spec = _spec(spec_json)
+        b = decode_batch(batch)
+        problem_for(spec).equilibrium_state  # noqa: B018  (the model, built once per process)
+        t1 = time.perf_counter()
+        if threads not in _EVALUATORS:
+            _EVALUATORS[threads] = LocalEvaluator(threads)
+        evs = _EVALUATORS[threads].evaluate(spec, b)
+    except (EvaluationError, ValueError, KeyError) as exc:
+        return {"error": str(exc), "kind": type(exc).__name__}
+    t2 = time.perf_counter()
+    return {"evaluations": encode_evaluations(evs), "sim_s": t2 - t1, "load_s": t1 - t0,
+            "wall_s": t2 - t0, "threads": threads, "pid": os.getpid(),
+            "host": socket.gethostname()}
+
+
+def register(app: Celery, *, threads: int | None) -> None:
+    """Register the evaluation task on ``app``; ``threads`` None: the process's
+    cores divided by the worker's concurrency (decided when the worker starts)."""
+    from celery.signals import worker_init
+
+    chosen: dict[str, int | None] = {"threads": threads}
+
+    @worker_init.connect(weak=False)
+    def _size_threads(sender: Any = None, **_: Any) -> None:
+        # before the pool forks, so every child inherits the decision
+        if getattr(sender, "app", None) is app and chosen["threads"] is None:
+            cores = len(os.sched_getaffinity(0))
+            chosen["threads"] = max(1, cores // max(1, int(sender.concurrency or 1)))
+
+    @app.task(name=TASK_NAME, bind=True, shared=False, acks_late=True, ignore_result=False)
+    def evaluate_batch(self: Any, spec_json: str, batch: Payload) -> Payload:
+        return evaluate_payload(spec_json, batch, threads=chosen["threads"] or 1)
