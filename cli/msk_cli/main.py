@@ -223,6 +223,77 @@ def cmd_bench_distributed(args: argparse.Namespace) -> int:
     return 0
 
 
+def _store(args: argparse.Namespace) -> Any:
+    from msk_services.jobs import SqliteJobStore
+
+    return SqliteJobStore(Path(args.db))
+
+
+def cmd_coordinator(args: argparse.Namespace) -> int:
+    import logging
+
+    from msk_services.coordinator import Coordinator
+
+    logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
+                        stream=sys.stderr)
+    store = _store(args)
+    coord = Coordinator(store, lambda: _evaluator(args), Path(args.runs))
+    try:
+        if args.once:
+            coord.recover()
+            while coord.run_once():
+                pass
+        else:
+            coord.serve_forever(args.poll, handle_signals=True)
+    except KeyboardInterrupt:
+        print("msk: coordinator interrupted; running jobs resume when it starts again",
+              file=sys.stderr)
+        return 130
+    finally:
+        coord.close()
+    return 0
+
+
+def cmd_jobs_submit(args: argparse.Namespace) -> int:
+    from msk_services.spec import load_spec
+
+    job_id = _store(args).submit(load_spec(Path(args.spec)))
+    print(job_id)
+    return 0
+
+
+def cmd_jobs_list(args: argparse.Namespace) -> int:
+    from msk_services.jobs import JobStatus
+
+    jobs = _store(args).list(status=JobStatus(args.status) if args.status else None)
+    if args.json:
+        print(json.dumps([j.summary() for j in jobs], default=float))
+        return 0
+    for j in jobs:
+        print(f"{j.id}  {j.status.value:16s} {j.name:24s} {j.message}")
+    return 0
+
+
+def cmd_jobs_show(args: argparse.Namespace) -> int:
+    store = _store(args)
+    job = store.get(args.id)
+    out = {**job.summary(), "iterations": store.iterations(args.id)}
+    if args.json:
+        print(json.dumps(out, default=float))
+    else:
+        _emit({**job.summary(), "iterations": len(out["iterations"])}, False)
+    return 0
+
+
+def cmd_jobs_cancel(args: argparse.Namespace) -> int:
+    job = _store(args).request_cancel(args.id)
+    if job.status.value == "running":
+        print(f"{job.id}: cancel requested; it stops after the current iteration")
+    else:
+        print(f"{job.id}: {job.status.value} ({job.message})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="msk", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -272,6 +343,48 @@ def build_parser() -> argparse.ArgumentParser:
     wk.add_argument("--loglevel", default="INFO")
     wk.set_defaults(func=cmd_worker)
 
+    db_default = os.environ.get("MSK_JOBS_DB", "runs/jobs.db")
+    co = sub.add_parser("coordinator", help="run queued jobs from the job store, resuming "
+                                             "any left running")
+    co.add_argument("--db", default=db_default,
+                    help="job store, an SQLite file (default: $MSK_JOBS_DB or runs/jobs.db)")
+    co.add_argument("--runs", default=os.environ.get("MSK_RUNS_DIR", "runs/jobs"),
+                    help="run directories, one per job (default: $MSK_RUNS_DIR or runs/jobs)")
+    co.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),
+                    help="Redis URL: simulations on Celery workers (default: "
+                         "$MSK_BROKER_URL; unset: this machine's threads)")
+    co.add_argument("--workers", type=int, default=None,
+                    help="threads, or with --broker the worker processes to spread over")
+    co.add_argument("--poll", type=float, default=1.0, help="seconds between queue checks")
+    co.add_argument("--once", action="store_true",
+                    help="resume running jobs, run everything queued, then exit")
+    co.add_argument("--loglevel", default="INFO")
+    co.set_defaults(func=cmd_coordinator)
+
+    jobs = sub.add_parser("jobs", help="the job store: submit, list, show, cancel"
+                          ).add_subparsers(dest="what", required=True)
+    js = jobs.add_parser("submit", help="queue a solve of a problem spec; prints its id")
+    js.add_argument("spec", help="problem spec JSON")
+    js.add_argument("--db", default=db_default)
+    js.set_defaults(func=cmd_jobs_submit)
+    jl = jobs.add_parser("list", help="jobs, oldest first")
+    jl.add_argument("--db", default=db_default)
+    jl.add_argument("--status", default=None,
+                    choices=["queued", "running", "converged", "iteration_limit", "cancelled",
+                             "failed"])
+    jl.add_argument("--json", action="store_true")
+    jl.set_defaults(func=cmd_jobs_list)
+    jsh = jobs.add_parser("show", help="one job and its recorded iterations")
+    jsh.add_argument("id")
+    jsh.add_argument("--db", default=db_default)
+    jsh.add_argument("--json", action="store_true")
+    jsh.set_defaults(func=cmd_jobs_show)
+    jc = jobs.add_parser("cancel", help="cancel a queued job, or stop a running one after "
+                                        "its current iteration")
+    jc.add_argument("id")
+    jc.add_argument("--db", default=db_default)
+    jc.set_defaults(func=cmd_jobs_cancel)
+
     bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
                                                                      required=True)
     bi = bench.add_parser("iteration", help="one full SQP iteration of the paper problem")
@@ -300,6 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msk`` console script."""
     from msk_model.model import ModelError
+    from msk_services.jobs import JobError
     from msk_services.solve import RunDirError
     from msk_services.spec import SpecError
     from msk_worker.settings import SettingsError
@@ -307,7 +421,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ModelError, SpecError, RunDirError, SettingsError) as exc:
+    except (ModelError, SpecError, RunDirError, SettingsError, JobError) as exc:
         print(f"msk: error: {exc}", file=sys.stderr)
         return 2
 

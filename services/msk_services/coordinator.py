@@ -1,0 +1,174 @@
+"""The coordinator: takes queued jobs from a job store and solves them, one at a time.
+
+Each job runs ``msk_services.solve.solve`` in ``run_root/<job id>`` (state saved
+there after every iteration); every iteration is recorded in the store; a
+cancellation request is honoured after the iteration in progress; a job the
+store shows running when a coordinator starts (its predecessor died) is resumed
+from its run directory, bit for bit (docs/decisions/0012-coordinator.md).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import signal
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from msk_services.evaluators import Evaluator
+from msk_services.jobs import Job, JobStatus, JobStore
+from msk_services.solve import Progress, finish, solve
+from msk_services.sqp import SQPState, Status
+
+log = logging.getLogger(__name__)
+
+
+class Coordinator:
+    """Runs the store's jobs on evaluators from ``evaluator_factory`` (made once, on
+    first use, and kept: a process builds each model once).
+
+    ``write_outputs`` writes the full outputs (report.html, .sto files) of each
+    finished job; tests turn it off.
+    """
+
+    def __init__(self, store: JobStore, evaluator_factory: Callable[[], Evaluator],
+                 run_root: Path, *, write_outputs: bool = True) -> None:
+        self.store = store
+        self.run_root = Path(run_root)
+        self.write_outputs = write_outputs
+        self._factory = evaluator_factory
+        self._evaluator: Evaluator | None = None
+        self._stop = threading.Event()
+
+    @property
+    def evaluator(self) -> Evaluator:
+        if self._evaluator is None:
+            self._evaluator = self._factory()
+        return self._evaluator
+
+    def run_dir(self, job_id: str) -> Path:
+        return self.run_root / job_id
+
+    def stop(self) -> None:
+        """Stop after the current iteration; a job interrupted so stays running in
+        the store and is resumed by the next coordinator's ``recover``."""
+        self._stop.set()
+
+    @property
+    def stopping(self) -> bool:
+        return self._stop.is_set()
+
+    def recover(self) -> int:
+        """Resume every job the store shows running (a previous coordinator died);
+        returns how many. A job without saved state starts again from the beginning."""
+        jobs = self.store.list(status=JobStatus.RUNNING)
+        for job in jobs:
+            if self.stopping:
+                break
+            outdir = self.run_dir(job.id)
+            resume = (outdir / "state.npz").exists() and (outdir / "spec.json").exists()
+            if resume:
+                self._backfill(job, outdir)
+            log.info("job %s: %s after a restart", job.id, "resuming" if resume else "restarting")
+            self._run(job, resume=resume)
+        return len(jobs)
+
+    def run_once(self) -> bool:
+        """Claim the oldest queued job and run it to the end; False when none was queued."""
+        if self.stopping:
+            return False
+        job = self.store.claim_next()
+        if job is None:
+            return False
+        self._run(job, resume=False)
+        return True
+
+    def serve_forever(self, poll_s: float = 1.0, *, handle_signals: bool = False) -> None:
+        """Recover, then run queued jobs until ``stop()`` (or SIGTERM/SIGINT with
+        ``handle_signals``, which must be called from the main thread)."""
+        previous: dict[int, Any] = {}
+        if handle_signals:
+            def on_signal(signum: int, frame: Any) -> None:
+                if self.stopping:
+                    raise KeyboardInterrupt
+                log.warning("stopping after the current iteration (signal %d)", signum)
+                self.stop()
+
+            for sig in (signal.SIGTERM, signal.SIGINT):
+                previous[sig] = signal.signal(sig, on_signal)
+        try:
+            self.recover()
+            while not self.stopping:
+                if not self.run_once():
+                    self._stop.wait(poll_s)
+        finally:
+            for num, handler in previous.items():
+                signal.signal(num, handler)
+
+    def close(self) -> None:
+        if self._evaluator is not None:
+            self._evaluator.close()
+            self._evaluator = None
+
+    def _backfill(self, job: Job, outdir: Path) -> None:
+        """Record iterations saved in the state but missing from the store (the
+        coordinator died between saving the state and recording the iteration)."""
+        state = SQPState.load(outdir / "state")
+        done = {int(r["iteration"]) for r in self.store.iterations(job.id)}
+        max_iterations = job.problem_spec().optimizer.max_iterations
+        for h in state.history:
+            if int(h["iteration"]) not in done:
+                self.store.record_iteration(job.id, _record_from_history(h, max_iterations))
+
+    def _run(self, job: Job, *, resume: bool) -> None:
+        outdir = self.run_dir(job.id)
+        seen = {"iteration": 0, "cancelled": False}
+
+        def on_progress(p: Progress) -> bool:
+            seen["iteration"] = p.iteration
+            self.store.record_iteration(job.id, asdict(p))
+            if self.store.cancel_requested(job.id):
+                seen["cancelled"] = True
+                return True
+            return self.stopping
+
+        t0 = time.perf_counter()
+        try:
+            spec = job.problem_spec()
+            result, oracle = solve(spec, self.evaluator, outdir, resume=resume,
+                                   on_progress=on_progress)
+            if result.status is Status.CANCELLED and not seen["cancelled"]:
+                log.info("job %s: interrupted at iteration %d by shutdown; it resumes on "
+                         "restart", job.id, result.iterations)
+                return
+            finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0,
+                   write_outputs=self.write_outputs)
+        except Exception as exc:
+            log.exception("job %s failed", job.id)
+            self.store.finish(job.id, JobStatus.FAILED, f"{type(exc).__name__}: {exc}")
+            return
+        status = JobStatus(result.status.value)
+        message = result.message
+        if status is JobStatus.CANCELLED:
+            message = f"cancelled at iteration {result.iterations} by request"
+        record = json.loads((outdir / "result.json").read_text())
+        record["run_dir"] = str(outdir)
+        record["message"] = message
+        self.store.finish(job.id, status, message, record)
+        log.info("job %s: %s", job.id, message)
+
+
+def _record_from_history(h: dict[str, Any], max_iterations: int) -> dict[str, Any]:
+    """An iteration record (the fields of ``Progress``) from a saved history entry."""
+    sim_s = float(h.get("sim_s", 0.0))
+    optimizer_s = float(h.get("optimizer_s", 0.0))
+    return asdict(Progress(
+        iteration=int(h["iteration"]), max_iterations=max_iterations,
+        objective=float(h["objective"]), jump_height_m=float(h.get("jump_height_m", 0.0)),
+        step_norm=float(h["step_norm"]), trust_radius=float(h["trust_radius"]),
+        iteration_s=sim_s + optimizer_s, sim_s=sim_s, optimizer_s=optimizer_s,
+        sims=int(h.get("sims", 0)), liftoff_time_s=h.get("liftoff_time_s")))
