@@ -9,9 +9,12 @@ The broker is ``$MSK_TEST_BROKER_URL`` or the local Redis.
 from __future__ import annotations
 
 import os
+import re
 import subprocess
+import threading
 import time
 import uuid
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -124,3 +127,36 @@ class ClusterEvaluator(CeleryEvaluator):
     def close(self) -> None:
         super().close()
         self.cluster.close()
+
+
+class MidIterationTrigger(threading.Thread):
+    """Runs ``action`` once a worker (whose log is ``log``) has been working for
+    ``after_s`` on a message of the iteration's last batch (the start nominal, the
+    first gradient and the trial step are in): an event in the middle of an
+    iteration. Afterwards ``task`` is that message's id and ``held`` the number of
+    messages the worker had received and not finished."""
+
+    def __init__(self, log: Path, ev: CeleryEvaluator, action: Callable[[], None],
+                 after_s: float = 0.3) -> None:
+        super().__init__(daemon=True)
+        self.log, self.ev, self.action, self.after_s = log, ev, action, after_s
+        self.task: str | None = None
+        self.held = 0
+        self.stop = threading.Event()
+
+    def run(self) -> None:
+        seen: dict[str, float] = {}
+        while not self.stop.wait(0.02):
+            if self.ev.stats.batches < 3:
+                continue
+            text = self.log.read_text(errors="replace") if self.log.exists() else ""
+            done = set(re.findall(r"evaluate_batch\[([^\]]+)\] succeeded", text))
+            now = time.monotonic()
+            held = [t for t in re.findall(r"evaluate_batch\[([^\]]+)\] received", text)
+                    if t not in done]
+            for tid in held:
+                seen.setdefault(tid, now)
+                if now - seen[tid] >= self.after_s:
+                    self.action()
+                    self.task, self.held = tid, len(held)
+                    return

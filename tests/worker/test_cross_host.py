@@ -9,10 +9,8 @@ for bit. Skipped with the reason where namespaces cannot be made.
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import sys
-import threading
 import time
 import uuid
 from collections.abc import Iterator
@@ -28,7 +26,7 @@ from msk_services.sqp import SQPState
 from msk_worker.celery_app import create_app
 from msk_worker.evaluator import CeleryEvaluator
 from msk_worker.settings import WorkerSettings
-from tests.worker.harness import broker_reachable
+from tests.worker.harness import MidIterationTrigger, broker_reachable
 from tests.worker.netns import PrivateLink
 
 SPEC = ProblemSpec(name="xhost", nodes=2, node_spacing_s=0.08, time_limit_s=0.45,
@@ -44,36 +42,6 @@ def link() -> Iterator[PrivateLink]:
         yield made
     finally:
         made.close()
-
-
-class _Cutter(threading.Thread):
-    """Cuts worker 1's link once it has been working for ``after_s`` on a message
-    of the iteration's last batch (start nominal, first gradient, trial step are in)."""
-
-    def __init__(self, link: PrivateLink, log: Path, ev: CeleryEvaluator,
-                 after_s: float = 0.3) -> None:
-        super().__init__(daemon=True)
-        self.link, self.log, self.ev, self.after_s = link, log, ev, after_s
-        self.cut_task: str | None = None
-        self.held = 0  # messages worker 1 had received and not finished when cut
-        self.stop = threading.Event()
-
-    def run(self) -> None:
-        seen: dict[str, float] = {}
-        while not self.stop.wait(0.02):
-            if self.ev.stats.batches < 3:
-                continue
-            text = self.log.read_text(errors="replace") if self.log.exists() else ""
-            done = set(re.findall(r"evaluate_batch\[([^\]]+)\] succeeded", text))
-            now = time.monotonic()
-            held = [t for t in re.findall(r"evaluate_batch\[([^\]]+)\] received", text)
-                    if t not in done]
-            for tid in held:
-                seen.setdefault(tid, now)
-                if now - seen[tid] >= self.after_s:
-                    self.link.cut(0)
-                    self.cut_task, self.held = tid, len(held)
-                    return
 
 
 def test_a_worker_host_cut_off_mid_iteration_costs_time_not_correctness(
@@ -119,14 +87,14 @@ def test_a_worker_host_cut_off_mid_iteration_costs_time_not_correctness(
         # messages of half a second: a gradient makes 4 (2 a worker) however fast the
         # machine, so worker 1 gets one of the last batch to be cut off in
         ev = CeleryEvaluator(app, workers=2, message_s=0.5, late_factor=2.0, min_late_s=1.0)
-        cutter = _Cutter(link, logs[0], ev)
+        cutter = MidIterationTrigger(logs[0], ev, lambda: link.cut(0))
         cutter.start()
         solve(SPEC, ev, tmp_path / "run")
         cutter.stop.set()
         cutter.join(5)
         t_solved = time.monotonic()
 
-        assert cutter.cut_task is not None, "worker 1 never took a message to be cut off in"
+        assert cutter.task is not None, "worker 1 never took a message to be cut off in"
         assert cutter.held == 1
         assert ev.stats.resubmitted >= 1
         # cut off, not dead: alive in its namespace, unreachable; worker 2 still answers
@@ -142,7 +110,7 @@ def test_a_worker_host_cut_off_mid_iteration_costs_time_not_correctness(
                                for v in client.hvals(f"{settings.key_prefix}unacked"))
         finally:
             client.close()
-        assert cutter.cut_task.encode() in unacked
+        assert cutter.task.encode() in unacked
 
         local_out = tmp_path / "local"
         lev = LocalEvaluator(2)
@@ -157,7 +125,7 @@ def test_a_worker_host_cut_off_mid_iteration_costs_time_not_correctness(
         print(f"cross-host: workers ready {t_ready - t_start:.1f} s, solve "
               f"{t_solved - t_ready:.1f} s, {ev.stats.resubmitted} resent of "
               f"{ev.stats.messages} messages; cut "
-              f"{cutter.cut_task} on {link.worker_ns[0]} (10.201.{link.x}.0/24)")
+              f"{cutter.task} on {link.worker_ns[0]} (10.201.{link.x}.0/24)")
     finally:
         app.close()
         link.close()

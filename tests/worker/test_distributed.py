@@ -29,7 +29,14 @@ from msk_services.sqp import SQPState
 from msk_worker.celery_app import create_app
 from msk_worker.evaluator import CeleryEvaluator
 from msk_worker.local import purge_namespace
-from tests.worker.harness import BROKER, Cluster, PrivateRedis, fresh_settings, require_broker
+from tests.worker.harness import (
+    BROKER,
+    Cluster,
+    MidIterationTrigger,
+    PrivateRedis,
+    fresh_settings,
+    require_broker,
+)
 
 
 @pytest.fixture(scope="module")
@@ -94,52 +101,22 @@ def test_msk_solve_over_celery_equals_the_local_solve_bit_for_bit(
         purge_namespace(settings)
 
 
-class _Killer(threading.Thread):
-    """SIGKILLs worker 0 once it has been working for ``after_s`` on a message of
-    the iteration's last batch (start nominal, first gradient and trial step are
-    in): a worker dying in the middle of an iteration."""
-
-    def __init__(self, cluster: Cluster, ev: CeleryEvaluator, after_s: float = 0.3) -> None:
-        super().__init__(daemon=True)
-        self.cluster, self.ev, self.after_s = cluster, ev, after_s
-        self.killed_task: str | None = None
-        self.held = 0  # messages worker 0 had received and not finished when killed
-        self.stop = threading.Event()
-
-    def run(self) -> None:
-        log = self.cluster.workers.log(0)
-        assert log is not None
-        seen: dict[str, float] = {}
-        while not self.stop.wait(0.02):
-            if self.ev.stats.batches < 3:
-                continue
-            text = log.read_text(errors="replace") if log.exists() else ""
-            done = set(re.findall(r"evaluate_batch\[([^\]]+)\] succeeded", text))
-            now = time.monotonic()
-            held = [t for t in re.findall(r"evaluate_batch\[([^\]]+)\] received", text)
-                    if t not in done]
-            for tid in held:
-                seen.setdefault(tid, now)
-                if now - seen[tid] >= self.after_s:
-                    self.cluster.workers.kill(0)
-                    self.killed_task, self.held = tid, len(held)
-                    return
-
-
 def test_a_worker_killed_mid_iteration_costs_time_not_correctness(
         tiny_solve_spec: ProblemSpec, local_run: SQPState, tmp_path: Path) -> None:
     cluster = Cluster(2, log_dir=tmp_path)
     try:
         ev = cluster.evaluator(late_factor=2.0, min_late_s=1.0)
-        killer = _Killer(cluster, ev)
+        log = cluster.workers.log(0)
+        assert log is not None
+        killer = MidIterationTrigger(log, ev, lambda: cluster.workers.kill(0))
         killer.start()
         solve(tiny_solve_spec, ev, tmp_path / "run")
         killer.stop.set()
         killer.join(5)
-        assert killer.killed_task is not None, "worker 0 never took a message to be killed in"
+        assert killer.task is not None, "worker 0 never took a message to be killed in"
         assert cluster.workers.procs[0].poll() is not None  # it is dead
         log = (tmp_path / "worker-0.log").read_text()
-        assert f"[{killer.killed_task}] succeeded" not in log  # it died with the message
+        assert f"[{killer.task}] succeeded" not in log  # it died with the message
         assert killer.held == 1  # and with that one only: one message a process at a time
         assert ev.stats.resubmitted >= 1
         _same_iterates(SQPState.load(tmp_path / "run" / "state"), local_run)
