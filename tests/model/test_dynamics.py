@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from msk_model import JumpModel, ModelError, ModelOptions, load_model
-from msk_model.posture import equilibrium, table_iv_qpos
+from msk_model.posture import SOLVED, equilibrium, table_iv_qpos
 from msk_model.simulate import BatchSimulator, Excitations, SimStatus, simulate
 
 
@@ -52,8 +52,7 @@ def test_equilibrium_squat_stays_at_rest(model: JumpModel) -> None:
 
 def test_equilibrium_keeps_table_iv_where_the_paper_fixed_it(model: JumpModel) -> None:
     eq = equilibrium(model)
-    fixed = [c for c in model.coordinates if not c.startswith(
-        ("pelvis_ty", "pelvis_tilt", "subtalar", "mtp"))]
+    fixed = [c for c in model.coordinates if not c.startswith(SOLVED)]
     q4 = table_iv_qpos(model)
     for c in fixed:
         i = model.coordinates.index(c)
