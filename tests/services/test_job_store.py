@@ -5,26 +5,116 @@ errors that name an unknown id."""
 
 from __future__ import annotations
 
+import hashlib
+import io
+import os
+import pickle
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
+import numpy as np
+import psycopg
 import pytest
+import sqlalchemy as sa
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
 
 from msk_services.jobs import JobError, JobStatus, JobStore, SqliteJobStore, UnknownJobError
 from msk_services.spec import ProblemSpec
+from msk_services.sqlstore import (
+    SqlJobStore,
+    UnknownArtifactError,
+    alembic_config,
+    artifacts,
+    metadata,
+    sqlite_url,
+)
+
+# The PostgreSQL server the suite runs against (one throwaway database per test run,
+# one schema per test in it); without an answer its cases are skipped.
+POSTGRES_ADMIN = os.environ.get("MSK_TEST_POSTGRES_URL",
+                                "postgresql://root@127.0.0.1:5432/postgres")
+
+
+class _Postgres:
+    """Creates database ``msk_test_<pid>`` on first use and drops it at the end."""
+
+    def __init__(self, admin: str) -> None:
+        self.admin = admin
+        self.database = f"msk_test_{os.getpid()}"
+        self.created = False
+        self.unreachable: str | None = None
+
+    def _admin(self) -> psycopg.Connection:
+        return psycopg.connect(self.admin, autocommit=True, connect_timeout=3)
+
+    def url(self, tmp: Path) -> str:
+        """A SQLAlchemy URL whose search_path is a schema of its own for ``tmp``."""
+        if self.unreachable is None and not self.created:
+            try:
+                with self._admin() as db:
+                    db.execute(f'DROP DATABASE IF EXISTS "{self.database}"')
+                    db.execute(f'CREATE DATABASE "{self.database}"')
+                self.created = True
+            except psycopg.OperationalError as exc:
+                self.unreachable = f"PostgreSQL at {self.admin} does not answer: {exc}"
+        if self.unreachable is not None:
+            pytest.skip(self.unreachable)
+        schema = "t_" + hashlib.sha1(str(tmp).encode()).hexdigest()[:16]
+        info = psycopg.conninfo.conninfo_to_dict(self.admin)
+        info["dbname"] = self.database
+        with psycopg.connect(**info, autocommit=True) as db:
+            db.execute(f'CREATE SCHEMA IF NOT EXISTS "{schema}"')
+        user = info.get("user") or "root"
+        host, port = info.get("host") or "127.0.0.1", info.get("port") or 5432
+        return (f"postgresql+psycopg://{user}@{host}:{port}/{self.database}"
+                f"?options=-csearch_path%3D{schema}")
+
+    def drop(self) -> None:
+        if self.created:
+            with self._admin() as db:
+                db.execute(f'DROP DATABASE IF EXISTS "{self.database}" WITH (FORCE)')
+            self.created = False
+
+
+POSTGRES = _Postgres(POSTGRES_ADMIN)
 
 # name -> factory(tmp_path) giving a new store on a fresh database; the factory may
 # be called again with the same path for a second connection to the same database
 STORES: dict[str, Callable[[Path], JobStore]] = {
     "sqlite": lambda tmp: SqliteJobStore(tmp / "jobs.db"),
+    "sql-sqlite": lambda tmp: SqlJobStore(sqlite_url(tmp / "sql.db")),
+    "sql-postgresql": lambda tmp: SqlJobStore(POSTGRES.url(tmp)),
+}
+# the SQL databases, for the cases beyond the protocol (artifacts, migrations)
+SQL_URLS: dict[str, Callable[[Path], str]] = {
+    "sqlite": lambda tmp: sqlite_url(tmp / "sql.db"),
+    "postgresql": POSTGRES.url,
 }
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _drop_postgres_database() -> Iterator[None]:
+    yield
+    POSTGRES.drop()
+
+
 @pytest.fixture(params=sorted(STORES))
-def make_store(request: pytest.FixtureRequest, tmp_path: Path) -> Callable[[], JobStore]:
+def make_store(request: pytest.FixtureRequest,
+               tmp_path: Path) -> Iterator[Callable[[], JobStore]]:
     factory = STORES[request.param]
-    return lambda: factory(tmp_path)
+    made: list[JobStore] = []
+
+    def make() -> JobStore:
+        made.append(factory(tmp_path))
+        return made[-1]
+
+    yield make
+    for s in made:
+        if isinstance(s, SqlJobStore):
+            s.close()
 
 
 @pytest.fixture
@@ -133,3 +223,100 @@ def test_unknown_ids_raise_an_error_naming_the_id(store: JobStore) -> None:
     for call in calls:
         with pytest.raises(UnknownJobError, match="nosuchjob"):
             call()
+
+
+# -- the SQL store beyond the protocol -------------------------------------------------
+
+
+@pytest.fixture(params=sorted(SQL_URLS))
+def sql_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    return SQL_URLS[request.param](tmp_path)
+
+
+@pytest.fixture
+def sql_store(sql_url: str) -> Iterator[SqlJobStore]:
+    s = SqlJobStore(sql_url, owner="coordinator-1")
+    yield s
+    s.close()
+
+
+def test_artifacts_round_trip_exactly_and_a_repeat_replaces(sql_store: SqlJobStore) -> None:
+    job_id = sql_store.submit(spec("a"))
+    rng = np.random.default_rng(7)
+    excitations = rng.random((16, 27))
+    trajectory = rng.standard_normal((1401, 60)).astype(np.float32)
+    flags = np.array([[True, False], [False, True]])
+    for name, a in (("excitations", excitations), ("trajectory", trajectory),
+                    ("flags", flags), ("scalar", np.float64(np.pi))):
+        sql_store.put_artifact(job_id, name, a)
+    for name, a in (("excitations", excitations), ("trajectory", trajectory),
+                    ("flags", flags), ("scalar", np.asarray(np.pi))):
+        back = sql_store.get_artifact(job_id, name)
+        assert back.dtype == a.dtype and back.shape == a.shape
+        assert np.array_equal(back, a)
+    assert sql_store.artifact_names(job_id) == ["excitations", "flags", "scalar", "trajectory"]
+    sql_store.put_artifact(job_id, "excitations", np.zeros(3))
+    assert np.array_equal(sql_store.get_artifact(job_id, "excitations"), np.zeros(3))
+    with pytest.raises(UnknownArtifactError, match="nosuch"):
+        sql_store.get_artifact(job_id, "nosuch")
+    with pytest.raises(UnknownJobError, match="nosuchjob"):
+        sql_store.put_artifact("nosuchjob", "x", np.zeros(1))
+    with pytest.raises(JobError, match="object arrays"):
+        sql_store.put_artifact(job_id, "objects", np.array([{"a": 1}], dtype=object))
+
+
+class _Boom:
+    def __reduce__(self) -> tuple[object, tuple[str]]:
+        return (os.system, ("false",))
+
+
+def test_a_pickled_artifact_is_refused(sql_store: SqlJobStore) -> None:
+    job_id = sql_store.submit(spec("a"))
+    objects = io.BytesIO()
+    np.savez_compressed(objects, array=np.array([_Boom()], dtype=object))
+    payloads = {"npz-of-objects": objects.getvalue(), "raw-pickle": pickle.dumps(_Boom())}
+    with sql_store.engine.begin() as conn:
+        for name, data in payloads.items():
+            conn.execute(sa.insert(artifacts).values(job_id=job_id, name=name, dtype="|O",
+                                                     shape="[1]", data=data, created_at=0.0))
+    for name in payloads:
+        with pytest.raises(JobError, match="without pickle"):
+            sql_store.get_artifact(job_id, name)
+
+
+def test_the_claiming_store_is_recorded_as_owner(sql_store: SqlJobStore) -> None:
+    job_id = sql_store.submit(spec("a"))
+    assert sql_store.owner_of(job_id) is None
+    assert sql_store.claim_next() is not None
+    assert sql_store.owner_of(job_id) == "coordinator-1"
+
+
+def test_iteration_fields_are_columns_and_the_rest_round_trips(sql_store: SqlJobStore) -> None:
+    job_id = sql_store.submit(spec("a"))
+    record = {"iteration": 1, "max_iterations": 5, "objective": -0.31, "jump_height_m": 0.31,
+              "step_norm": float("nan"), "trust_radius": 0.2, "iteration_s": 12.5,
+              "sim_s": 11.0, "optimizer_s": 1.5, "sims": 433, "liftoff_time_s": None}
+    sql_store.record_iteration(job_id, record)
+    (back,) = sql_store.iterations(job_id)
+    assert back.keys() == record.keys() and np.isnan(back.pop("step_norm"))
+    assert back == {k: v for k, v in record.items() if k != "step_norm"}
+    with sql_store.engine.connect() as conn:
+        row = conn.execute(sa.text("SELECT objective, jump_height_m, iteration_s "
+                                   "FROM iterations")).one()
+    assert tuple(row) == (-0.31, 0.31, 12.5)
+
+
+def test_migrations_upgrade_an_empty_database_and_downgrade_to_nothing(sql_url: str) -> None:
+    engine = sa.create_engine(sql_url)
+    try:
+        with engine.begin() as conn:
+            assert sa.inspect(conn).get_table_names() == []
+            command.upgrade(alembic_config(conn), "head")
+            assert set(sa.inspect(conn).get_table_names()) == {
+                "alembic_version", "jobs", "iterations", "artifacts"}
+            # the store's tables are what the migrations build
+            assert compare_metadata(MigrationContext.configure(conn), metadata) == []
+            command.downgrade(alembic_config(conn), "base")
+            assert sa.inspect(conn).get_table_names() == ["alembic_version"]
+    finally:
+        engine.dispose()

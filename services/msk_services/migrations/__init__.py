@@ -1,0 +1,1 @@
+"""Alembic migrations of the SQL job store (``msk_services.sqlstore`` runs them on open)."""

@@ -1,0 +1,362 @@
+"""A ``JobStore`` on SQLAlchemy 2: SQLite (WAL mode) by default, PostgreSQL by URL.
+
+The same contract as ``msk_services.jobs.SqliteJobStore`` (one suite,
+tests/services/test_job_store.py, runs both), plus an ``owner`` per claimed job
+and per-job array artifacts (``put_artifact`` / ``get_artifact``), stored as
+``np.savez_compressed`` bytes and loaded with ``allow_pickle=False``. The schema
+is the Alembic history in ``msk_services/migrations``; opening a store upgrades
+the database to its head (docs/decisions/0013-sql-store.md).
+"""
+
+from __future__ import annotations
+
+import builtins
+import io
+import json
+import math
+import os
+import socket
+import time
+import uuid
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sqlalchemy as sa
+from alembic import command
+from alembic.config import Config
+from sqlalchemy.dialects import postgresql, sqlite
+from sqlalchemy.engine import Connection, Engine
+
+from msk_services.jobs import Job, JobError, JobStatus, UnknownJobError
+from msk_services.spec import ProblemSpec
+
+MIGRATIONS = Path(__file__).with_name("migrations")
+
+# Iteration fields kept as columns (when they are finite floats); everything else,
+# and any of these that is not a finite float, is kept in the row's JSON ``extra``.
+ITERATION_COLUMNS = ("objective", "jump_height_m", "step_norm", "iteration_s", "sim_s",
+                     "optimizer_s")
+
+metadata = sa.MetaData()
+
+jobs = sa.Table(
+    "jobs", metadata,
+    sa.Column("seq", sa.Integer, primary_key=True, autoincrement=True),
+    sa.Column("id", sa.String(32), nullable=False, unique=True),
+    sa.Column("name", sa.Text, nullable=False),
+    sa.Column("spec", sa.Text, nullable=False),
+    sa.Column("status", sa.String(32), nullable=False),
+    sa.Column("owner", sa.Text, nullable=True),
+    sa.Column("created_at", sa.Float, nullable=False),
+    sa.Column("started_at", sa.Float, nullable=True),
+    sa.Column("finished_at", sa.Float, nullable=True),
+    sa.Column("message", sa.Text, nullable=False, server_default=""),
+    sa.Column("error", sa.Text, nullable=True),
+    sa.Column("result", sa.Text, nullable=True),
+    sa.Column("cancel_requested", sa.Boolean, nullable=False, server_default=sa.false()),
+    sa.Index("jobs_status", "status", "seq"),
+)
+
+iterations = sa.Table(
+    "iterations", metadata,
+    sa.Column("job_id", sa.String(32), sa.ForeignKey("jobs.id", ondelete="CASCADE"),
+              primary_key=True),
+    sa.Column("iteration", sa.Integer, primary_key=True),
+    *(sa.Column(name, sa.Float, nullable=True) for name in ITERATION_COLUMNS),
+    sa.Column("extra", sa.Text, nullable=False),
+)
+
+artifacts = sa.Table(
+    "artifacts", metadata,
+    sa.Column("job_id", sa.String(32), sa.ForeignKey("jobs.id", ondelete="CASCADE"),
+              primary_key=True),
+    sa.Column("name", sa.String(200), primary_key=True),
+    sa.Column("dtype", sa.String(64), nullable=False),
+    sa.Column("shape", sa.Text, nullable=False),
+    sa.Column("data", sa.LargeBinary, nullable=False),
+    sa.Column("created_at", sa.Float, nullable=False),
+)
+
+_JOB_COLUMNS = (jobs.c.id, jobs.c.name, jobs.c.spec, jobs.c.status, jobs.c.created_at,
+                jobs.c.started_at, jobs.c.finished_at, jobs.c.message, jobs.c.result,
+                jobs.c.cancel_requested)
+
+_ARRAY_KEY = "array"
+_MIGRATION_LOCK = 0x6D736B  # pg_advisory_xact_lock key serialising concurrent upgrades
+
+
+class UnknownArtifactError(JobError):
+    """The job has no artifact of this name."""
+
+    def __init__(self, job_id: str, name: str) -> None:
+        super().__init__(f"job {job_id!r} has no artifact {name!r}")
+        self.job_id = job_id
+        self.name = name
+
+
+def sqlite_url(path: Path | str) -> str:
+    """The SQLAlchemy URL of an SQLite file."""
+    return f"sqlite:///{Path(path)}"
+
+
+def alembic_config(connection: Connection) -> Config:
+    """An Alembic ``Config`` that migrates on ``connection`` (no alembic.ini needed)."""
+    cfg = Config()
+    cfg.set_main_option("script_location", str(MIGRATIONS))
+    cfg.attributes["connection"] = connection
+    return cfg
+
+
+def _default_owner() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _make_engine(url: str, timeout_s: float) -> Engine:
+    u = sa.make_url(url)
+    if u.get_backend_name() != "sqlite":
+        return sa.create_engine(u, pool_pre_ping=True)
+    if u.database and u.database != ":memory:":
+        Path(u.database).parent.mkdir(parents=True, exist_ok=True)
+    engine = sa.create_engine(u, connect_args={"timeout": timeout_s})
+
+    @sa.event.listens_for(engine, "connect")
+    def _on_connect(dbapi_connection: Any, _record: Any) -> None:
+        # let SQLAlchemy's "begin" event emit BEGIN (the pysqlite driver's own
+        # transaction handling would defer it and could not make it IMMEDIATE)
+        dbapi_connection.isolation_level = None
+        cursor = dbapi_connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA foreign_keys=ON")
+        cursor.close()
+
+    @sa.event.listens_for(engine, "begin")
+    def _on_begin(conn: Connection) -> None:
+        # a write transaction takes the write lock at once, so read-then-write is atomic
+        write = conn.get_execution_options().get("msk_write", False)
+        conn.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
+
+    return engine
+
+
+class SqlJobStore:
+    """A ``JobStore`` in any database SQLAlchemy reaches (SQLite and PostgreSQL tested).
+
+    ``url`` is a SQLAlchemy URL (``sqlite:///path/jobs.db``,
+    ``postgresql+psycopg://user@host:5432/db``); opening upgrades the schema to
+    the newest migration. ``owner`` names this store's user (default
+    ``host:pid``) and is recorded on every job it claims. One object may be
+    shared by threads; several objects or processes may share one database.
+    """
+
+    def __init__(self, url: str, *, owner: str | None = None, timeout_s: float = 30.0) -> None:
+        self.url = url
+        self.owner = owner or _default_owner()
+        self.engine = _make_engine(url, timeout_s)
+        self._postgres = self.engine.dialect.name == "postgresql"
+        self.upgrade()
+
+    def upgrade(self, revision: str = "head") -> None:
+        """Run the Alembic migrations up to ``revision`` (concurrent openers wait in turn)."""
+        with self._write() as conn:
+            if self._postgres:
+                conn.execute(sa.text("SELECT pg_advisory_xact_lock(:k)"),
+                             {"k": _MIGRATION_LOCK})
+            command.upgrade(alembic_config(conn), revision)
+
+    def close(self) -> None:
+        """Close the pooled connections (the store opens new ones if used again)."""
+        self.engine.dispose()
+
+    @contextmanager
+    def _write(self) -> Iterator[Connection]:
+        """A transaction that may read then write atomically (SQLite: BEGIN IMMEDIATE)."""
+        with self.engine.connect() as conn:
+            conn.execution_options(msk_write=True)
+            with conn.begin():
+                yield conn
+
+    @contextmanager
+    def _read(self) -> Iterator[Connection]:
+        with self.engine.connect() as conn, conn.begin():
+            yield conn
+
+    @staticmethod
+    def _job(row: Sequence[Any]) -> Job:
+        (jid, name, spec, status, created, started, finished, message, result,
+         cancel) = row
+        return Job(id=jid, name=name, spec=spec, status=JobStatus(status), created_at=created,
+                   started_at=started, finished_at=finished, message=message,
+                   result=None if result is None else json.loads(result),
+                   cancel_requested=bool(cancel))
+
+    def _get(self, conn: Connection, job_id: str) -> Job:
+        row = conn.execute(sa.select(*_JOB_COLUMNS).where(jobs.c.id == job_id)).first()
+        if row is None:
+            raise UnknownJobError(job_id)
+        return self._job(row)
+
+    def _upsert(self, conn: Connection, table: sa.Table, values: dict[str, Any]) -> None:
+        """Insert ``values``, replacing the row with the same primary key."""
+        keys = [c.name for c in table.primary_key.columns]
+        update = {k: v for k, v in values.items() if k not in keys}
+        if self._postgres:
+            pg = postgresql.insert(table).values(values)
+            conn.execute(pg.on_conflict_do_update(index_elements=keys, set_=update))
+        elif conn.dialect.name == "sqlite":
+            lite = sqlite.insert(table).values(values)
+            conn.execute(lite.on_conflict_do_update(index_elements=keys, set_=update))
+        else:
+            conn.execute(sa.delete(table).where(*(table.c[k] == values[k] for k in keys)))
+            conn.execute(sa.insert(table).values(values))
+
+    # -- the JobStore protocol -------------------------------------------------------
+
+    def submit(self, spec: ProblemSpec) -> str:
+        job_id = uuid.uuid4().hex[:12]
+        with self._write() as conn:
+            conn.execute(sa.insert(jobs).values(
+                id=job_id, name=spec.name, spec=spec.model_dump_json(),
+                status=JobStatus.QUEUED.value, created_at=time.time(), message="",
+                cancel_requested=False))
+        return job_id
+
+    def get(self, job_id: str) -> Job:
+        with self._read() as conn:
+            return self._get(conn, job_id)
+
+    def list(self, status: JobStatus | None = None) -> list[Job]:
+        query = sa.select(*_JOB_COLUMNS).order_by(jobs.c.seq)
+        if status is not None:
+            query = query.where(jobs.c.status == JobStatus(status).value)
+        with self._read() as conn:
+            return [self._job(r) for r in conn.execute(query)]
+
+    def claim_next(self) -> Job | None:
+        query = (sa.select(jobs.c.id).where(jobs.c.status == JobStatus.QUEUED.value)
+                 .order_by(jobs.c.seq).limit(1).with_for_update(skip_locked=True))
+        with self._write() as conn:
+            job_id = conn.execute(query).scalar()
+            if job_id is None:
+                return None
+            conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
+                status=JobStatus.RUNNING.value, started_at=time.time(), owner=self.owner))
+            return self._get(conn, job_id)
+
+    def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
+        k = iteration.get("iteration")
+        if not isinstance(k, int) or isinstance(k, bool):
+            raise JobError("an iteration record needs an integer 'iteration'")
+        values: dict[str, Any] = {"job_id": job_id, "iteration": k}
+        extra: dict[str, Any] = {}
+        for key, value in iteration.items():
+            if key == "iteration":
+                continue
+            if key in ITERATION_COLUMNS and type(value) is float and math.isfinite(value):
+                values[key] = value
+            else:
+                extra[key] = value
+        for key in ITERATION_COLUMNS:
+            values.setdefault(key, None)
+        values["extra"] = json.dumps(extra)
+        with self._write() as conn:
+            self._get(conn, job_id)
+            self._upsert(conn, iterations, values)
+
+    def iterations(self, job_id: str) -> builtins.list[dict[str, Any]]:
+        cols = [iterations.c.iteration, *(iterations.c[c] for c in ITERATION_COLUMNS),
+                iterations.c.extra]
+        query = (sa.select(*cols).where(iterations.c.job_id == job_id)
+                 .order_by(iterations.c.iteration))
+        with self._read() as conn:
+            self._get(conn, job_id)
+            rows = conn.execute(query).all()
+        records = []
+        for row in rows:
+            record: dict[str, Any] = {"iteration": row[0]}
+            record.update({c: v for c, v in zip(ITERATION_COLUMNS, row[1:-1], strict=True)
+                           if v is not None})
+            record.update(json.loads(row[-1]))
+            records.append(record)
+        return records
+
+    def request_cancel(self, job_id: str) -> Job:
+        with self._write() as conn:
+            job = self._get(conn, job_id)
+            where = sa.update(jobs).where(jobs.c.id == job_id)
+            if job.status is JobStatus.QUEUED:
+                conn.execute(where.values(status=JobStatus.CANCELLED.value,
+                                          finished_at=time.time(), cancel_requested=True,
+                                          message="cancelled by request before it started"))
+            elif job.status is JobStatus.RUNNING:
+                conn.execute(where.values(cancel_requested=True))
+            return self._get(conn, job_id)
+
+    def cancel_requested(self, job_id: str) -> bool:
+        return self.get(job_id).cancel_requested
+
+    def finish(self, job_id: str, status: JobStatus, message: str,
+               result: dict[str, Any] | None = None) -> Job:
+        status = JobStatus(status)
+        if not status.terminal:
+            raise JobError(f"finish needs a terminal status, not {status.value!r}")
+        with self._write() as conn:
+            self._get(conn, job_id)
+            conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
+                status=status.value, message=message, finished_at=time.time(),
+                error=message if status is JobStatus.FAILED else None,
+                result=None if result is None else json.dumps(result)))
+            return self._get(conn, job_id)
+
+    # -- beyond the protocol ---------------------------------------------------------
+
+    def owner_of(self, job_id: str) -> str | None:
+        """Who claimed the job (None while it is queued or if it was never claimed)."""
+        with self._read() as conn:
+            self._get(conn, job_id)
+            return conn.execute(sa.select(jobs.c.owner).where(jobs.c.id == job_id)).scalar()
+
+    def put_artifact(self, job_id: str, name: str, array: np.ndarray) -> None:
+        """Store ``array`` (numeric, any shape) as the job's artifact ``name``,
+        replacing one of the same name."""
+        if not name or len(name) > 200:
+            raise JobError(f"artifact name must have 1 to 200 characters, not {name!r}")
+        a = np.asarray(array)
+        if a.dtype.hasobject:
+            raise JobError(f"artifact {name!r}: object arrays cannot be stored "
+                           "(they would need pickle)")
+        buf = io.BytesIO()
+        np.savez_compressed(buf, allow_pickle=False, **{_ARRAY_KEY: a})
+        values = {"job_id": job_id, "name": name, "dtype": a.dtype.str,
+                  "shape": json.dumps(list(a.shape)), "data": buf.getvalue(),
+                  "created_at": time.time()}
+        with self._write() as conn:
+            self._get(conn, job_id)
+            self._upsert(conn, artifacts, values)
+
+    def get_artifact(self, job_id: str, name: str) -> np.ndarray:
+        """The job's artifact ``name``, loaded without pickle."""
+        with self._read() as conn:
+            self._get(conn, job_id)
+            data = conn.execute(sa.select(artifacts.c.data).where(
+                artifacts.c.job_id == job_id, artifacts.c.name == name)).scalar()
+        if data is None:
+            raise UnknownArtifactError(job_id, name)
+        try:
+            loaded = np.load(io.BytesIO(data), allow_pickle=False)
+            if not isinstance(loaded, np.lib.npyio.NpzFile):
+                raise ValueError("not an .npz archive")
+            with loaded as npz:
+                return np.asarray(npz[_ARRAY_KEY])
+        except (ValueError, KeyError, OSError, EOFError) as exc:
+            raise JobError(f"artifact {name!r} of job {job_id!r} cannot be loaded "
+                           f"without pickle: {exc}") from exc
+
+    def artifact_names(self, job_id: str) -> builtins.list[str]:
+        """The job's artifact names, sorted."""
+        with self._read() as conn:
+            self._get(conn, job_id)
+            return list(conn.execute(sa.select(artifacts.c.name).where(
+                artifacts.c.job_id == job_id).order_by(artifacts.c.name)).scalars())
