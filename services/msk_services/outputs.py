@@ -766,7 +766,8 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
 # --------------------------------------------------------------------------- everything
 
 
-def _jsonable(x: Any) -> Any:
+def jsonable(x: Any) -> Any:
+    """``json.dumps`` default for numpy values and paths."""
     if isinstance(x, np.ndarray):
         return x.tolist()
     if isinstance(x, np.generic):
@@ -791,7 +792,7 @@ def write_all(outdir: Path, model: JumpModel, traj: Trajectory, node_times: np.n
     write_mot(out / "coordinates.mot", model, traj)
     write_sto(out, model, traj)
     (out / "history.json").write_text(
-        json.dumps([dict(h) for h in history], indent=1, default=_jsonable, allow_nan=True))
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=1, default=_jsonable))
+        json.dumps([dict(h) for h in history], indent=1, default=jsonable, allow_nan=True))
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1, default=jsonable))
     write_report(out, model, traj, node_times, node_values, history, metrics)
     return metrics

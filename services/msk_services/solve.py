@@ -20,8 +20,9 @@ import numpy as np
 from msk_model.simulate import Excitations, simulate
 from msk_services.evaluators import Evaluator
 from msk_services.oracle import JumpOracle
+from msk_services.outputs import jsonable, write_all
 from msk_services.spec import ProblemSpec
-from msk_services.sqp import OptimizationResult, SQPOptions, SQPState, Status, minimize
+from msk_services.sqp import OptimizationResult, SQPOptions, SQPState, minimize
 
 
 class RunDirError(ValueError):
@@ -120,9 +121,8 @@ def finish(spec: ProblemSpec, oracle: JumpOracle, result: OptimizationResult, ou
     out = problem.outcome(traj.result)
     metrics: dict[str, Any] = {}
     if write_outputs:
-        from msk_services import outputs
 
-        metrics = outputs.write_all(outdir, problem.model, traj, problem.node_times, node_u,
+        metrics = write_all(outdir, problem.model, traj, problem.node_times, node_u,
                                     result.history, problem.standing_height)
     metrics = {("sim_status" if k == "status" else k): v for k, v in metrics.items()}
     summary = {
@@ -140,15 +140,6 @@ def finish(spec: ProblemSpec, oracle: JumpOracle, result: OptimizationResult, ou
         "wall_s": wall_s,
         "n_unknowns": problem.n,
     }
-    (Path(outdir) / "result.json").write_text(json.dumps(summary, indent=2, default=_jsonable))
+    (Path(outdir) / "result.json").write_text(json.dumps(summary, indent=2, default=jsonable))
     return summary
 
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, np.generic):
-        return v.item()
-    if isinstance(v, np.ndarray):
-        return v.tolist()
-    if isinstance(v, Status):
-        return v.value
-    return str(v)
