@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install run test lint typecheck contracts unit bench validate clean
+.PHONY: install browser run test lint typecheck contracts unit bench validate clean
 
 install: $(STAMP)
 
@@ -15,12 +15,18 @@ $(STAMP): pyproject.toml
 	$(PY) -c "from msk_model import native; print('compiled core:', native.build())"
 	touch $(STAMP)
 
-# The main job: solve the paper's problem on this machine (progress on stderr).
+# Debian's Chromium for the dashboard tests (Playwright drives it; browser downloads fail here).
+browser:
+	@command -v chromium >/dev/null || { \
+	  if [ "$$(id -u)" = 0 ]; then apt-get update -qq && apt-get install -y -qq chromium; \
+	  else sudo apt-get update -qq && sudo apt-get install -y -qq chromium; fi; }
+
+# The main job: the API, the dashboard and an in-process job runner on one port.
 run: install
-	$(VENV)/bin/msk solve examples/paper-squat-jump.json --out runs/paper-squat-jump
+	$(VENV)/bin/msk serve --data-dir data
 
 lint: install
-	$(VENV)/bin/ruff check model services worker api cli tests tools $(wildcard benchmarks)
+	$(VENV)/bin/ruff check model services worker api web cli tests tools $(wildcard benchmarks)
 
 typecheck: install
 	$(VENV)/bin/mypy
@@ -28,7 +34,7 @@ typecheck: install
 contracts: install
 	$(VENV)/bin/lint-imports
 
-unit: install
+unit: install browser
 	$(VENV)/bin/pytest -q
 
 test: lint typecheck contracts unit

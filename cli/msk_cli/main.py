@@ -184,7 +184,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGINT, previous)
         evaluator.close()
     bar.close()
-    summary = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0)
+    summary = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0).summary
     if args.json:
         print(json.dumps(summary, default=float))
     else:
@@ -211,6 +211,44 @@ def cmd_worker(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_serve(args: argparse.Namespace) -> int:
+    import logging
+
+    import uvicorn
+
+    from msk_api.app import create_app
+    from msk_api.runner import EmbeddedRunner, embedded_owner
+    from msk_api.settings import ApiSettings
+    from msk_services.sqlstore import SqlJobStore
+
+    logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
+                        stream=sys.stderr)
+    settings = ApiSettings.from_env(data_dir=args.data_dir, runner_threads=args.threads,
+                                    write_report=False if args.no_report else None)
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    runner = workers = None
+    if settings.mode == "embedded":
+        store = SqlJobStore(settings.resolved_database_url,
+                            owner=embedded_owner(settings.data_dir))
+        runner = EmbeddedRunner(store, settings.runs_dir, threads=settings.runner_threads,
+                                write_report=settings.write_report)
+    else:
+        from msk_worker.celery_app import create_app as celery_app
+        from msk_worker.inspect import CeleryWorkers
+
+        store = SqlJobStore(settings.resolved_database_url)
+        workers = CeleryWorkers(celery_app(_worker_settings(args)))
+    app = create_app(settings, store, runner=runner, workers=workers)
+    url = f"http://{args.host}:{args.port}/"
+    print(f"msk: {settings.mode} mode, database {store.engine.url.render_as_string()}; "
+          f"dashboard at {url}", file=sys.stderr, flush=True)
+    if settings.api_token:
+        print("msk: POST requests need 'Authorization: Bearer $MSK_API_TOKEN'", file=sys.stderr)
+    uvicorn.run(app, host=args.host, port=args.port, log_level=args.loglevel.lower(),
+                timeout_graceful_shutdown=5)
+    return 0
+
+
 def cmd_bench_distributed(args: argparse.Namespace) -> int:
     from msk_services.spec import ProblemSpec, load_spec
     from msk_worker.bench import bench_distributed
@@ -224,9 +262,9 @@ def cmd_bench_distributed(args: argparse.Namespace) -> int:
 
 
 def _store(args: argparse.Namespace) -> Any:
-    from msk_services.jobs import SqliteJobStore
+    from msk_services.sqlstore import SqlJobStore, database_url
 
-    return SqliteJobStore(Path(args.db))
+    return SqlJobStore(database_url(args.db))
 
 
 def cmd_coordinator(args: argparse.Namespace) -> int:
@@ -343,11 +381,26 @@ def build_parser() -> argparse.ArgumentParser:
     wk.add_argument("--loglevel", default="INFO")
     wk.set_defaults(func=cmd_worker)
 
-    db_default = os.environ.get("MSK_JOBS_DB", "runs/jobs.db")
+    sv = sub.add_parser("serve", help="the API and dashboard; without a broker it also runs "
+                                      "the jobs (embedded mode)")
+    sv.add_argument("--host", default="127.0.0.1")
+    sv.add_argument("--port", type=int, default=8000)
+    sv.add_argument("--data-dir", default=None,
+                    help="SQLite database and run directories (default: $MSK_DATA_DIR or data)")
+    sv.add_argument("--threads", type=int, default=None,
+                    help="embedded mode: simulation threads (default: one per core)")
+    sv.add_argument("--no-report", action="store_true",
+                    help="embedded mode: skip report.html for finished jobs")
+    sv.add_argument("--loglevel", default="INFO")
+    sv.set_defaults(func=cmd_serve, broker=None)
+
+    db_default = os.environ.get("MSK_DATABASE_URL") or os.environ.get("MSK_JOBS_DB",
+                                                                      "runs/jobs.db")
     co = sub.add_parser("coordinator", help="run queued jobs from the job store, resuming "
                                              "any left running")
     co.add_argument("--db", default=db_default,
-                    help="job store, an SQLite file (default: $MSK_JOBS_DB or runs/jobs.db)")
+                    help="job store: a database URL (sqlite:///..., postgresql://...) or an SQLite "
+                         "file (default: $MSK_DATABASE_URL, $MSK_JOBS_DB or runs/jobs.db)")
     co.add_argument("--runs", default=os.environ.get("MSK_RUNS_DIR", "runs/jobs"),
                     help="run directories, one per job (default: $MSK_RUNS_DIR or runs/jobs)")
     co.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),

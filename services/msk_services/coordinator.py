@@ -1,10 +1,14 @@
 """The coordinator: takes queued jobs from a job store and solves them, one at a time.
 
 Each job runs ``msk_services.solve.solve`` in ``run_root/<job id>`` (state saved
-there after every iteration); every iteration is recorded in the store; a
-cancellation request is honoured after the iteration in progress; a job the
-store shows running when a coordinator starts (its predecessor died) is resumed
-from its run directory, bit for bit (docs/decisions/0012-coordinator.md).
+there after every iteration); every iteration is recorded in the store with its
+iterate; a cancellation request is honoured after the iteration in progress; a
+finished job's exports (.mot, .sto, .csv) and 3D replay are stored as artifacts,
+so the API needs neither the run directory nor the model. A running job carries a
+lease the coordinator renews (``heartbeat``); a job whose coordinator restarted
+(same owner) or went quiet for ``lease_s`` is taken over and resumed from its run
+directory, bit for bit; a requeued (resumed) job continues from its saved state
+(docs/decisions/0012-coordinator.md, 0014-job-api.md).
 """
 
 from __future__ import annotations
@@ -21,7 +25,9 @@ from typing import Any
 
 from msk_services.evaluators import Evaluator
 from msk_services.jobs import Job, JobStatus, JobStore
-from msk_services.solve import Progress, finish, solve
+from msk_services.outputs import EXPORTS
+from msk_services.replay import build_replay, store_replay, text_array
+from msk_services.solve import Finished, Progress, finish, solve
 from msk_services.sqp import SQPState, Status
 
 log = logging.getLogger(__name__)
@@ -31,15 +37,20 @@ class Coordinator:
     """Runs the store's jobs on evaluators from ``evaluator_factory`` (made once, on
     first use, and kept: a process builds each model once).
 
-    ``write_outputs`` writes the full outputs (report.html, .sto files) of each
-    finished job; tests turn it off.
+    ``write_report`` also writes report.html with its figures into each finished
+    job's run directory (the exports and replay are always stored). The lease is
+    renewed every ``heartbeat_s`` while a job runs; ``recover`` takes over running
+    jobs of this store's owner and those whose lease is older than ``lease_s``.
     """
 
     def __init__(self, store: JobStore, evaluator_factory: Callable[[], Evaluator],
-                 run_root: Path, *, write_outputs: bool = True) -> None:
+                 run_root: Path, *, write_report: bool = True, lease_s: float = 120.0,
+                 heartbeat_s: float = 10.0) -> None:
         self.store = store
         self.run_root = Path(run_root)
-        self.write_outputs = write_outputs
+        self.write_report = write_report
+        self.lease_s = lease_s
+        self.heartbeat_s = heartbeat_s
         self._factory = evaluator_factory
         self._evaluator: Evaluator | None = None
         self._stop = threading.Event()
@@ -62,29 +73,34 @@ class Coordinator:
     def stopping(self) -> bool:
         return self._stop.is_set()
 
+    def _resumable(self, job_id: str) -> bool:
+        outdir = self.run_dir(job_id)
+        return (outdir / "state.npz").exists() and (outdir / "spec.json").exists()
+
     def recover(self) -> int:
-        """Resume every job the store shows running (a previous coordinator died);
-        returns how many. A job without saved state starts again from the beginning."""
-        jobs = self.store.list(status=JobStatus.RUNNING)
+        """Take over and resume the running jobs whose coordinator is gone (this
+        owner's after a restart, or any whose lease ran out); returns how many. A job
+        without saved state starts again from the beginning."""
+        jobs = self.store.claim_stale(self.lease_s)
         for job in jobs:
             if self.stopping:
                 break
-            outdir = self.run_dir(job.id)
-            resume = (outdir / "state.npz").exists() and (outdir / "spec.json").exists()
+            resume = self._resumable(job.id)
             if resume:
-                self._backfill(job, outdir)
+                self._backfill(job, self.run_dir(job.id))
             log.info("job %s: %s after a restart", job.id, "resuming" if resume else "restarting")
             self._run(job, resume=resume)
         return len(jobs)
 
     def run_once(self) -> bool:
-        """Claim the oldest queued job and run it to the end; False when none was queued."""
+        """Claim the oldest queued job and run it to the end; False when none was queued.
+        A job queued again after it stopped continues from its saved state."""
         if self.stopping:
             return False
         job = self.store.claim_next()
         if job is None:
             return False
-        self._run(job, resume=False)
+        self._run(job, resume=self._resumable(job.id))
         return True
 
     def serve_forever(self, poll_s: float = 1.0, *, handle_signals: bool = False) -> None:
@@ -124,13 +140,41 @@ class Coordinator:
             if int(h["iteration"]) not in done:
                 self.store.record_iteration(job.id, _record_from_history(h, max_iterations))
 
+    def _heartbeat(self, job_id: str, done: threading.Event) -> None:
+        while not done.wait(self.heartbeat_s):
+            try:
+                self.store.heartbeat(job_id)
+            except Exception:  # the next beat, or the iteration record, retries
+                log.warning("job %s: heartbeat failed", job_id, exc_info=True)
+
+    def _store_artifacts(self, job_id: str, done: Finished, outdir: Path) -> None:
+        for name in EXPORTS:
+            path = outdir / name
+            if path.exists():
+                self.store.put_artifact(job_id, f"export/{name}", text_array(path.read_text()))
+        arrays, meta = build_replay(done.model, done.trajectory, done.standing_com_height_m)
+        store_replay(lambda n, a: self.store.put_artifact(job_id, n, a), arrays, meta)
+
     def _run(self, job: Job, *, resume: bool) -> None:
+        beating = threading.Event()
+        beat = threading.Thread(target=self._heartbeat, args=(job.id, beating), daemon=True,
+                                name=f"lease-{job.id}")
+        beat.start()
+        try:
+            self._solve(job, resume=resume)
+        finally:
+            beating.set()
+            beat.join()
+
+    def _solve(self, job: Job, *, resume: bool) -> None:
         outdir = self.run_dir(job.id)
         seen = {"iteration": 0, "cancelled": False}
 
         def on_progress(p: Progress) -> bool:
             seen["iteration"] = p.iteration
-            self.store.record_iteration(job.id, asdict(p))
+            record = asdict(p)
+            iterate = record.pop("iterate")
+            self.store.record_iteration(job.id, record, iterate=iterate)
             if self.store.cancel_requested(job.id):
                 seen["cancelled"] = True
                 return True
@@ -145,8 +189,9 @@ class Coordinator:
                 log.info("job %s: interrupted at iteration %d by shutdown; it resumes on "
                          "restart", job.id, result.iterations)
                 return
-            finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0,
-                   write_outputs=self.write_outputs)
+            done = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0,
+                          write_report=self.write_report)
+            self._store_artifacts(job.id, done, outdir)
         except Exception as exc:
             log.exception("job %s failed", job.id)
             self.store.finish(job.id, JobStatus.FAILED, f"{type(exc).__name__}: {exc}")
@@ -166,9 +211,11 @@ def _record_from_history(h: dict[str, Any], max_iterations: int) -> dict[str, An
     """An iteration record (the fields of ``Progress``) from a saved history entry."""
     sim_s = float(h.get("sim_s", 0.0))
     optimizer_s = float(h.get("optimizer_s", 0.0))
-    return asdict(Progress(
+    record = asdict(Progress(
         iteration=int(h["iteration"]), max_iterations=max_iterations,
         objective=float(h["objective"]), jump_height_m=float(h.get("jump_height_m", 0.0)),
         step_norm=float(h["step_norm"]), trust_radius=float(h["trust_radius"]),
         iteration_s=sim_s + optimizer_s, sim_s=sim_s, optimizer_s=optimizer_s,
         sims=int(h.get("sims", 0)), liftoff_time_s=h.get("liftoff_time_s")))
+    record.pop("iterate")
+    return record

@@ -1,32 +1,30 @@
-"""Job storage: the queue of solves a coordinator works through, and their records.
+"""Job storage: the queue of solves coordinators work through, and their records.
 
-The contract (tests/services/test_job_store.py runs it against every
-implementation): ``submit`` queues a job and returns its id; ``claim_next``
+The contract (tests/services/test_job_store.py runs it against SQLite and
+PostgreSQL): ``submit`` queues a job and returns its id; ``claim_next``
 atomically marks the oldest queued job running and returns it, so two
 coordinators never claim the same job; iterations are kept in iteration order
 and recording one again replaces it (a resumed run may repeat the last one);
 ``request_cancel`` on a queued job cancels it at once and on a running one sets
 a flag the runner reads between iterations; ``finish`` sets a terminal status;
-an unknown id raises ``UnknownJobError`` naming the id.
+``requeue`` puts a cancelled, failed or iteration-limited job back in the queue
+to continue; a running job's claimant renews its lease with ``heartbeat`` and
+``claim_stale`` hands a job whose claimant stopped renewing to another; an
+unknown id raises ``UnknownJobError`` naming the id, a state change that is not
+allowed raises ``JobStateError``.
 
-``SqliteJobStore`` needs no server (one file, WAL mode). The store speaks in
-plain values (spec JSON, dicts), so a SQLAlchemy implementation can replace it
-behind the same protocol.
+The implementation is ``msk_services.sqlstore.SqlJobStore`` (SQLite needs no
+server); the protocol speaks in plain values (spec JSON, dicts, arrays).
 """
 
 from __future__ import annotations
 
 import builtins
-import json
-import sqlite3
-import time
-import uuid
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from enum import StrEnum
-from pathlib import Path
 from typing import Any, Protocol
+
+import numpy as np
 
 from msk_services.spec import ProblemSpec
 
@@ -56,6 +54,14 @@ class UnknownJobError(JobError):
         self.job_id = job_id
 
 
+class JobStateError(JobError):
+    """The job is not in a state that allows this change (e.g. resuming a running job)."""
+
+    def __init__(self, job_id: str, message: str) -> None:
+        super().__init__(message)
+        self.job_id = job_id
+
+
 @dataclass(frozen=True)
 class Job:
     """One solve: its spec (JSON), where it stands, and its outcome once finished.
@@ -73,6 +79,10 @@ class Job:
     result: dict[str, Any] | None = None
     cancel_requested: bool = False
     name: str = ""
+    owner: str | None = None
+    error: str | None = None
+    heartbeat_at: float | None = None
+    updated_at: float | None = None
 
     def problem_spec(self) -> ProblemSpec:
         return ProblemSpec.model_validate_json(self.spec)
@@ -82,11 +92,15 @@ class Job:
         return {"id": self.id, "name": self.name, "status": self.status.value,
                 "created_at": self.created_at, "started_at": self.started_at,
                 "finished_at": self.finished_at, "message": self.message,
-                "cancel_requested": self.cancel_requested, "result": self.result}
+                "cancel_requested": self.cancel_requested, "owner": self.owner,
+                "error": self.error, "result": self.result}
 
 
 class JobStore(Protocol):
     """Where jobs wait, run and are recorded."""
+
+    owner: str
+    """Who this store claims jobs as (recorded on every job it claims)."""
 
     def submit(self, spec: ProblemSpec) -> str:
         """Queue a solve of ``spec``; returns the new job's id."""
@@ -95,24 +109,44 @@ class JobStore(Protocol):
     def get(self, job_id: str) -> Job:
         ...
 
-    def list(self, status: JobStatus | None = None) -> list[Job]:
-        """Jobs, oldest first, optionally only those with ``status``."""
+    def list(self, status: JobStatus | None = None, *, limit: int | None = None,
+             offset: int = 0, newest_first: bool = False) -> list[Job]:
+        """Jobs, oldest first (or newest first), optionally only those with ``status``."""
+        ...
+
+    def count(self, status: JobStatus | None = None) -> int:
         ...
 
     def claim_next(self) -> Job | None:
         """Atomically mark the oldest queued job running and return it (None: none)."""
         ...
 
-    def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
-        """Store one iteration's record (a JSON-ready dict with an int "iteration")."""
+    def claim_stale(self, lease_s: float) -> builtins.list[Job]:
+        """Take over running jobs that this owner claimed before (it restarted) or
+        whose claimant sent no heartbeat for ``lease_s``; returns them."""
         ...
 
-    def iterations(self, job_id: str) -> builtins.list[dict[str, Any]]:
-        """The recorded iterations, in iteration order."""
+    def heartbeat(self, job_id: str) -> None:
+        """Renew this owner's lease on a running job."""
+        ...
+
+    def record_iteration(self, job_id: str, iteration: dict[str, Any],
+                         iterate: np.ndarray | None = None) -> None:
+        """Store one iteration's record (a JSON-ready dict with an int "iteration")
+        and, optionally, its iterate (the controls, float64)."""
+        ...
+
+    def iterations(self, job_id: str, after: int = -1) -> builtins.list[dict[str, Any]]:
+        """The recorded iterations numbered above ``after``, in iteration order."""
+        ...
+
+    def iterate(self, job_id: str, iteration: int) -> np.ndarray | None:
+        """The iterate recorded with ``iteration`` (None if none was)."""
         ...
 
     def request_cancel(self, job_id: str) -> Job:
-        """Cancel a queued job now; flag a running one (a finished one is left alone)."""
+        """Cancel a queued job now; flag a running one; a finished one raises
+        ``JobStateError``."""
         ...
 
     def cancel_requested(self, job_id: str) -> bool:
@@ -123,160 +157,16 @@ class JobStore(Protocol):
         """Give a job its terminal status, message and result."""
         ...
 
+    def requeue(self, job_id: str, spec: ProblemSpec | None = None) -> Job:
+        """Queue a cancelled, failed or iteration-limited job again (to continue from
+        its last iteration), optionally with a new spec; otherwise ``JobStateError``."""
+        ...
 
-_SCHEMA = """
-CREATE TABLE IF NOT EXISTS jobs (
-    seq INTEGER PRIMARY KEY AUTOINCREMENT,
-    id TEXT NOT NULL UNIQUE,
-    name TEXT NOT NULL,
-    spec TEXT NOT NULL,
-    status TEXT NOT NULL,
-    created_at REAL NOT NULL,
-    started_at REAL,
-    finished_at REAL,
-    message TEXT NOT NULL DEFAULT '',
-    result TEXT,
-    cancel_requested INTEGER NOT NULL DEFAULT 0
-);
-CREATE INDEX IF NOT EXISTS jobs_status ON jobs (status, seq);
-CREATE TABLE IF NOT EXISTS iterations (
-    job_id TEXT NOT NULL REFERENCES jobs (id),
-    iteration INTEGER NOT NULL,
-    record TEXT NOT NULL,
-    PRIMARY KEY (job_id, iteration)
-);
-"""
+    def put_artifact(self, job_id: str, name: str, array: np.ndarray) -> None:
+        ...
 
-_COLUMNS = ("id, name, spec, status, created_at, started_at, finished_at, message, result, "
-            "cancel_requested")
+    def get_artifact(self, job_id: str, name: str) -> np.ndarray:
+        ...
 
-
-@dataclass
-class SqliteJobStore:
-    """A ``JobStore`` in one SQLite file (WAL mode); safe across threads and processes.
-
-    Each operation opens its own connection, so one store object may be shared by
-    threads and several objects (or processes) may use the same file.
-    """
-
-    path: Path
-    timeout_s: float = 30.0
-
-    def __post_init__(self) -> None:
-        self.path = Path(self.path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self._connect() as db:
-            db.execute("PRAGMA journal_mode=WAL")
-            db.executescript(_SCHEMA)
-
-    @contextmanager
-    def _connect(self) -> Iterator[sqlite3.Connection]:
-        db = sqlite3.connect(self.path, timeout=self.timeout_s, isolation_level=None)
-        try:
-            db.execute("PRAGMA foreign_keys=ON")
-            yield db
-        finally:
-            db.close()
-
-    @contextmanager
-    def _transaction(self) -> Iterator[sqlite3.Connection]:
-        """An immediate (write-locked) transaction: read-then-write is atomic."""
-        with self._connect() as db:
-            db.execute("BEGIN IMMEDIATE")
-            try:
-                yield db
-            except BaseException:
-                db.execute("ROLLBACK")
-                raise
-            db.execute("COMMIT")
-
-    @staticmethod
-    def _job(row: tuple[Any, ...]) -> Job:
-        (jid, name, spec, status, created, started, finished, message, result,
-         cancel) = row
-        return Job(id=jid, name=name, spec=spec, status=JobStatus(status), created_at=created,
-                   started_at=started, finished_at=finished, message=message,
-                   result=None if result is None else json.loads(result),
-                   cancel_requested=bool(cancel))
-
-    def _get(self, db: sqlite3.Connection, job_id: str) -> Job:
-        row = db.execute(f"SELECT {_COLUMNS} FROM jobs WHERE id = ?", (job_id,)).fetchone()
-        if row is None:
-            raise UnknownJobError(job_id)
-        return self._job(row)
-
-    def submit(self, spec: ProblemSpec) -> str:
-        job_id = uuid.uuid4().hex[:12]
-        with self._transaction() as db:
-            db.execute("INSERT INTO jobs (id, name, spec, status, created_at) "
-                       "VALUES (?, ?, ?, ?, ?)",
-                       (job_id, spec.name, spec.model_dump_json(), JobStatus.QUEUED.value,
-                        time.time()))
-        return job_id
-
-    def get(self, job_id: str) -> Job:
-        with self._connect() as db:
-            return self._get(db, job_id)
-
-    def list(self, status: JobStatus | None = None) -> list[Job]:
-        with self._connect() as db:
-            if status is None:
-                rows = db.execute(f"SELECT {_COLUMNS} FROM jobs ORDER BY seq").fetchall()
-            else:
-                rows = db.execute(f"SELECT {_COLUMNS} FROM jobs WHERE status = ? ORDER BY seq",
-                                  (JobStatus(status).value,)).fetchall()
-        return [self._job(r) for r in rows]
-
-    def claim_next(self) -> Job | None:
-        with self._transaction() as db:
-            row = db.execute("SELECT id FROM jobs WHERE status = ? ORDER BY seq LIMIT 1",
-                             (JobStatus.QUEUED.value,)).fetchone()
-            if row is None:
-                return None
-            db.execute("UPDATE jobs SET status = ?, started_at = ? WHERE id = ?",
-                       (JobStatus.RUNNING.value, time.time(), row[0]))
-            return self._get(db, row[0])
-
-    def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
-        k = iteration.get("iteration")
-        if not isinstance(k, int) or isinstance(k, bool):
-            raise JobError("an iteration record needs an integer 'iteration'")
-        with self._transaction() as db:
-            self._get(db, job_id)
-            db.execute("INSERT OR REPLACE INTO iterations (job_id, iteration, record) "
-                       "VALUES (?, ?, ?)", (job_id, k, json.dumps(iteration)))
-
-    def iterations(self, job_id: str) -> builtins.list[dict[str, Any]]:
-        with self._connect() as db:
-            self._get(db, job_id)
-            rows = db.execute("SELECT record FROM iterations WHERE job_id = ? "
-                              "ORDER BY iteration", (job_id,)).fetchall()
-        return [json.loads(r[0]) for r in rows]
-
-    def request_cancel(self, job_id: str) -> Job:
-        with self._transaction() as db:
-            job = self._get(db, job_id)
-            if job.status is JobStatus.QUEUED:
-                db.execute("UPDATE jobs SET status = ?, finished_at = ?, message = ?, "
-                           "cancel_requested = 1 WHERE id = ?",
-                           (JobStatus.CANCELLED.value, time.time(),
-                            "cancelled by request before it started", job_id))
-            elif job.status is JobStatus.RUNNING:
-                db.execute("UPDATE jobs SET cancel_requested = 1 WHERE id = ?", (job_id,))
-            return self._get(db, job_id)
-
-    def cancel_requested(self, job_id: str) -> bool:
-        return self.get(job_id).cancel_requested
-
-    def finish(self, job_id: str, status: JobStatus, message: str,
-               result: dict[str, Any] | None = None) -> Job:
-        status = JobStatus(status)
-        if not status.terminal:
-            raise JobError(f"finish needs a terminal status, not {status.value!r}")
-        with self._transaction() as db:
-            self._get(db, job_id)
-            db.execute("UPDATE jobs SET status = ?, message = ?, result = ?, finished_at = ? "
-                       "WHERE id = ?",
-                       (status.value, message, None if result is None else json.dumps(result),
-                        time.time(), job_id))
-            return self._get(db, job_id)
+    def artifact_names(self, job_id: str) -> builtins.list[str]:
+        ...

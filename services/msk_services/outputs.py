@@ -401,6 +401,23 @@ def stick_points(model: JumpModel, q: np.ndarray) -> dict[str, np.ndarray]:
     return out
 
 
+# The paper's joint-angle figures: (key, PNG name, title, ((coordinate, panel label), ...)).
+ANGLE_FIGURES: tuple[tuple[str, str, str, tuple[tuple[str, str], ...]], ...] = (
+    ("fig12", "fig12_back.png", "Figure 12: back (HAT relative to pelvis)",
+     (("lumbar_extension", "A extension +"), ("lumbar_bending", "B bending right +"),
+      ("lumbar_rotation", "C rotation left +"))),
+    ("fig13", "fig13_pelvis.png", "Figure 13: pelvis relative to ground",
+     (("pelvis_tilt", "A tilt, posterior +"), ("pelvis_list", "B list, right +"),
+      ("pelvis_rotation", "C rotation, left +"))),
+    ("fig14", "fig14_hip.png", "Figure 14: hip (thigh relative to pelvis)",
+     (("hip_flexion_r", "A flexion +"), ("hip_adduction_r", "B adduction +"),
+      ("hip_rotation_r", "C internal rotation +"))),
+    ("fig15", "fig15_knee_ankle_subtalar.png", "Figure 15: knee, ankle, subtalar",
+     (("knee_angle_r", "A knee, extension +"), ("ankle_angle_r", "B ankle, dorsiflexion +"),
+      ("subtalar_angle_r", "C subtalar, inversion +"))),
+)
+
+
 def _new_figure(w: float, h: float, **adjust: float) -> Figure:
     """A figure on its own Agg canvas (no pyplot state, safe in worker threads), with
     fixed margins (``subplots_adjust`` keywords): a layout engine would double the cost."""
@@ -684,20 +701,7 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
     figs["fig9"] = _plot_excitations(out / "fig09_excitations.png", model, traj, t0, nt, nv)
     figs["fig10"] = _plot_grf(out / "fig10_grf.png", traj, t0)
     figs["fig11"] = _plot_com(out / "fig11_com.png", traj, t0, standing)
-    angle_figs = (
-        ("fig12", "fig12_back.png", "Figure 12: back (HAT relative to pelvis)",
-         (("lumbar_extension", "A extension +"), ("lumbar_bending", "B bending right +"),
-          ("lumbar_rotation", "C rotation left +"))),
-        ("fig13", "fig13_pelvis.png", "Figure 13: pelvis relative to ground",
-         (("pelvis_tilt", "A tilt, posterior +"), ("pelvis_list", "B list, right +"),
-          ("pelvis_rotation", "C rotation, left +"))),
-        ("fig14", "fig14_hip.png", "Figure 14: hip (thigh relative to pelvis)",
-         (("hip_flexion_r", "A flexion +"), ("hip_adduction_r", "B adduction +"),
-          ("hip_rotation_r", "C internal rotation +"))),
-        ("fig15", "fig15_knee_ankle_subtalar.png", "Figure 15: knee, ankle, subtalar",
-         (("knee_angle_r", "A knee, extension +"), ("ankle_angle_r", "B ankle, dorsiflexion +"),
-          ("subtalar_angle_r", "C subtalar, inversion +"))),
-    )
+    angle_figs = ANGLE_FIGURES
     for key, fname, title, panels in angle_figs:
         figs[key] = _plot_angles(out / fname, model, traj, t0, title, panels)
     if history:
@@ -777,13 +781,17 @@ def jsonable(x: Any) -> Any:
     raise TypeError(f"not JSON serializable: {type(x).__name__}")
 
 
+EXPORTS = ("coordinates.mot", "activations.sto", "forces.sto", "grf.sto", "trajectory.csv",
+           "excitations.csv")
+"""The files :func:`write_all` writes that other tools read (OpenSim, spreadsheets)."""
+
+
 def write_all(outdir: Path, model: JumpModel, traj: Trajectory, node_times: np.ndarray,
               node_values: np.ndarray, history: Sequence[Mapping[str, Any]],
-              standing_com_height: float) -> dict[str, Any]:
-    """Write every output of a solved jump into ``outdir`` (created if missing):
-    ``excitations.csv``, ``trajectory.csv``, ``coordinates.mot``, ``activations.sto``,
-    ``forces.sto``, ``grf.sto``, ``history.json``, ``metrics.json``, ``report.html`` and
-    its PNGs. Returns :func:`jump_metrics`."""
+              standing_com_height: float, *, report: bool = True) -> dict[str, Any]:
+    """Write every output of a solved jump into ``outdir`` (created if missing): the
+    ``EXPORTS``, ``history.json``, ``metrics.json`` and (with ``report``) ``report.html``
+    and its PNGs. Returns :func:`jump_metrics`."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
     metrics = jump_metrics(model, traj, standing_com_height)
@@ -794,5 +802,6 @@ def write_all(outdir: Path, model: JumpModel, traj: Trajectory, node_times: np.n
     (out / "history.json").write_text(
         json.dumps([dict(h) for h in history], indent=1, default=jsonable, allow_nan=True))
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1, default=jsonable))
-    write_report(out, model, traj, node_times, node_values, history, metrics)
+    if report:
+        write_report(out, model, traj, node_times, node_values, history, metrics)
     return metrics

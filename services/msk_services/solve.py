@@ -11,13 +11,14 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from msk_model.simulate import Excitations, simulate
+from msk_model.model import JumpModel
+from msk_model.simulate import Excitations, Trajectory, simulate
 from msk_services.evaluators import Evaluator
 from msk_services.oracle import JumpOracle
 from msk_services.outputs import jsonable, write_all
@@ -44,6 +45,8 @@ class Progress:
     optimizer_s: float
     sims: int
     liftoff_time_s: float | None
+    iterate: np.ndarray | None = field(default=None, repr=False, compare=False)
+    """The controls after this iteration (in [0, 1], the optimizer's unknowns)."""
 
 
 def sqp_options(spec: ProblemSpec, max_iterations: int | None = None) -> SQPOptions:
@@ -102,7 +105,7 @@ def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path, *, resume: bool
                             step_norm=h["step_norm"], trust_radius=st.radius, iteration_s=it_s,
                             sim_s=sim_s, optimizer_s=it_s - sim_s,
                             sims=int(oracle.sims - last["sims"]),
-                            liftoff_time_s=out.liftoff_time_s)
+                            liftoff_time_s=out.liftoff_time_s, iterate=st.x.copy())
         last.update(t=now, sim=oracle.sim_wall_s, sims=oracle.sims)
         return bool(on_progress(progress)) if on_progress else False
 
@@ -110,20 +113,27 @@ def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path, *, resume: bool
     return result, oracle
 
 
+@dataclass
+class Finished:
+    """A finished solve: its summary (result.json) and the recorded optimal jump."""
+
+    summary: dict[str, Any]
+    trajectory: Trajectory
+    model: JumpModel
+    standing_com_height_m: float
+
+
 def finish(spec: ProblemSpec, oracle: JumpOracle, result: OptimizationResult, outdir: Path,
-           *, wall_s: float, write_outputs: bool = True) -> dict[str, Any]:
-    """Simulate the final iterate with everything recorded, write the outputs and
-    result.json; returns the result summary."""
+           *, wall_s: float, write_report: bool = True) -> Finished:
+    """Simulate the final iterate with everything recorded, write the outputs (the
+    exports and metrics always, report.html with ``write_report``) and result.json."""
     problem = oracle.problem
     node_u = problem.node_u(result.x)
     traj = simulate(problem.model, Excitations(problem.node_times, node_u),
                     problem.equilibrium_state, t_end=spec.time_limit_s, record_every=5)
     out = problem.outcome(traj.result)
-    metrics: dict[str, Any] = {}
-    if write_outputs:
-
-        metrics = write_all(outdir, problem.model, traj, problem.node_times, node_u,
-                                    result.history, problem.standing_height)
+    metrics = write_all(outdir, problem.model, traj, problem.node_times, node_u,
+                        result.history, problem.standing_height, report=write_report)
     metrics = {("sim_status" if k == "status" else k): v for k, v in metrics.items()}
     summary = {
         **{k: v for k, v in metrics.items() if k not in ("jump_height_m", "liftoff_time_s",
@@ -141,5 +151,5 @@ def finish(spec: ProblemSpec, oracle: JumpOracle, result: OptimizationResult, ou
         "n_unknowns": problem.n,
     }
     (Path(outdir) / "result.json").write_text(json.dumps(summary, indent=2, default=jsonable))
-    return summary
+    return Finished(summary, traj, problem.model, problem.standing_height)
 

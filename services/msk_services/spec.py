@@ -175,3 +175,14 @@ def load_spec(path: Path) -> ProblemSpec:
         lines = [f"{'.'.join(str(p) for p in e['loc']) or '(spec)'}: {e['msg']}"
                  for e in exc.errors()]
         raise SpecError(f"{path}: invalid problem spec\n  " + "\n  ".join(lines)) from exc
+
+
+def examples() -> dict[str, ProblemSpec]:
+    """The specs offered to new users (examples/*.json holds the same, as files): the
+    paper's problem (the defaults) and ``quick``, the full model on 8 nodes for 2
+    iterations (about 20 s)."""
+    return {
+        "paper-squat-jump": ProblemSpec(),
+        "quick": ProblemSpec(name="quick", nodes=8, node_spacing_s=0.04,
+                             optimizer=OptimizerSpec(max_iterations=2)),
+    }

@@ -1,9 +1,10 @@
 """A ``JobStore`` on SQLAlchemy 2: SQLite (WAL mode) by default, PostgreSQL by URL.
 
-The same contract as ``msk_services.jobs.SqliteJobStore`` (one suite,
-tests/services/test_job_store.py, runs both), plus an ``owner`` per claimed job
-and per-job array artifacts (``put_artifact`` / ``get_artifact``), stored as
-``np.savez_compressed`` bytes and loaded with ``allow_pickle=False``. The schema
+The ``msk_services.jobs.JobStore`` contract (one suite, tests/services/test_job_store.py,
+runs it on both databases): jobs with an ``owner`` and a heartbeat lease, iterations
+with their iterates (float64 bytes), and per-job array artifacts (``put_artifact`` /
+``get_artifact``), stored as ``np.savez_compressed`` bytes and loaded with
+``allow_pickle=False``. The schema
 is the Alembic history in ``msk_services/migrations``; opening a store upgrades
 the database to its head (docs/decisions/0013-sql-store.md).
 """
@@ -30,7 +31,7 @@ from alembic.config import Config
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.engine import Connection, Engine
 
-from msk_services.jobs import Job, JobError, JobStatus, UnknownJobError
+from msk_services.jobs import Job, JobError, JobStateError, JobStatus, UnknownJobError
 from msk_services.spec import ProblemSpec
 
 MIGRATIONS = Path(__file__).with_name("migrations")
@@ -57,6 +58,8 @@ jobs = sa.Table(
     sa.Column("error", sa.Text, nullable=True),
     sa.Column("result", sa.Text, nullable=True),
     sa.Column("cancel_requested", sa.Boolean, nullable=False, server_default=sa.false()),
+    sa.Column("heartbeat_at", sa.Float, nullable=True),
+    sa.Column("updated_at", sa.Float, nullable=True),
     sa.Index("jobs_status", "status", "seq"),
 )
 
@@ -67,6 +70,7 @@ iterations = sa.Table(
     sa.Column("iteration", sa.Integer, primary_key=True),
     *(sa.Column(name, sa.Float, nullable=True) for name in ITERATION_COLUMNS),
     sa.Column("extra", sa.Text, nullable=False),
+    sa.Column("iterate", sa.LargeBinary, nullable=True),
 )
 
 artifacts = sa.Table(
@@ -82,7 +86,9 @@ artifacts = sa.Table(
 
 _JOB_COLUMNS = (jobs.c.id, jobs.c.name, jobs.c.spec, jobs.c.status, jobs.c.created_at,
                 jobs.c.started_at, jobs.c.finished_at, jobs.c.message, jobs.c.result,
-                jobs.c.cancel_requested)
+                jobs.c.cancel_requested, jobs.c.owner, jobs.c.error, jobs.c.heartbeat_at,
+                jobs.c.updated_at)
+_RESUMABLE = (JobStatus.CANCELLED, JobStatus.FAILED, JobStatus.ITERATION_LIMIT)
 
 _ARRAY_KEY = "array"
 _MIGRATION_LOCK = 0x6D736B  # pg_advisory_xact_lock key serialising concurrent upgrades
@@ -100,6 +106,17 @@ class UnknownArtifactError(JobError):
 def sqlite_url(path: Path | str) -> str:
     """The SQLAlchemy URL of an SQLite file."""
     return f"sqlite:///{Path(path)}"
+
+
+def database_url(value: str | Path) -> str:
+    """``value`` if it is a database URL (has ``://``), else the URL of that SQLite file;
+    a ``postgresql://`` URL gets the psycopg 3 driver."""
+    text = str(value)
+    if "://" not in text:
+        return sqlite_url(Path(text))
+    if text.startswith(("postgresql://", "postgres://")):
+        return "postgresql+psycopg://" + text.split("://", 1)[1]
+    return text
 
 
 def alembic_config(connection: Connection) -> Config:
@@ -186,11 +203,12 @@ class SqlJobStore:
     @staticmethod
     def _job(row: Sequence[Any]) -> Job:
         (jid, name, spec, status, created, started, finished, message, result,
-         cancel) = row
+         cancel, owner, error, heartbeat, updated) = row
         return Job(id=jid, name=name, spec=spec, status=JobStatus(status), created_at=created,
                    started_at=started, finished_at=finished, message=message,
                    result=None if result is None else json.loads(result),
-                   cancel_requested=bool(cancel))
+                   cancel_requested=bool(cancel), owner=owner, error=error,
+                   heartbeat_at=heartbeat, updated_at=updated)
 
     def _get(self, conn: Connection, job_id: str) -> Job:
         row = conn.execute(sa.select(*_JOB_COLUMNS).where(jobs.c.id == job_id)).first()
@@ -220,19 +238,40 @@ class SqlJobStore:
             conn.execute(sa.insert(jobs).values(
                 id=job_id, name=spec.name, spec=spec.model_dump_json(),
                 status=JobStatus.QUEUED.value, created_at=time.time(), message="",
-                cancel_requested=False))
+                cancel_requested=False, updated_at=time.time()))
         return job_id
 
     def get(self, job_id: str) -> Job:
         with self._read() as conn:
             return self._get(conn, job_id)
 
-    def list(self, status: JobStatus | None = None) -> list[Job]:
-        query = sa.select(*_JOB_COLUMNS).order_by(jobs.c.seq)
+    def list(self, status: JobStatus | None = None, *, limit: int | None = None,
+             offset: int = 0, newest_first: bool = False) -> builtins.list[Job]:
+        query = sa.select(*_JOB_COLUMNS).order_by(
+            jobs.c.seq.desc() if newest_first else jobs.c.seq)
+        if status is not None:
+            query = query.where(jobs.c.status == JobStatus(status).value)
+        if limit is not None:
+            query = query.limit(limit)
+        if offset:
+            query = query.offset(offset)
+        with self._read() as conn:
+            return [self._job(r) for r in conn.execute(query)]
+
+    def count(self, status: JobStatus | None = None) -> int:
+        query = sa.select(sa.func.count()).select_from(jobs)
         if status is not None:
             query = query.where(jobs.c.status == JobStatus(status).value)
         with self._read() as conn:
-            return [self._job(r) for r in conn.execute(query)]
+            return int(conn.execute(query).scalar() or 0)
+
+    def counts(self) -> dict[str, int]:
+        """How many jobs have each status (every status named, zeros included)."""
+        query = sa.select(jobs.c.status, sa.func.count()).group_by(jobs.c.status)
+        out = {s.value: 0 for s in JobStatus}
+        with self._read() as conn:
+            out.update({status: int(n) for status, n in conn.execute(query)})
+        return out
 
     def claim_next(self) -> Job | None:
         query = (sa.select(jobs.c.id).where(jobs.c.status == JobStatus.QUEUED.value)
@@ -241,11 +280,35 @@ class SqlJobStore:
             job_id = conn.execute(query).scalar()
             if job_id is None:
                 return None
+            now = time.time()
             conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
-                status=JobStatus.RUNNING.value, started_at=time.time(), owner=self.owner))
+                status=JobStatus.RUNNING.value, started_at=now, owner=self.owner,
+                heartbeat_at=now, updated_at=now))
             return self._get(conn, job_id)
 
-    def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
+    def claim_stale(self, lease_s: float) -> builtins.list[Job]:
+        now = time.time()
+        stale = sa.or_(jobs.c.owner == self.owner, jobs.c.owner.is_(None),
+                       jobs.c.heartbeat_at.is_(None), jobs.c.heartbeat_at < now - lease_s)
+        query = (sa.select(jobs.c.id)
+                 .where(jobs.c.status == JobStatus.RUNNING.value, stale)
+                 .order_by(jobs.c.seq).with_for_update(skip_locked=True))
+        with self._write() as conn:
+            ids = list(conn.execute(query).scalars())
+            if ids:
+                conn.execute(sa.update(jobs).where(jobs.c.id.in_(ids)).values(
+                    owner=self.owner, heartbeat_at=now, updated_at=now))
+            return [self._get(conn, i) for i in ids]
+
+    def heartbeat(self, job_id: str) -> None:
+        with self._write() as conn:
+            self._get(conn, job_id)
+            conn.execute(sa.update(jobs).where(jobs.c.id == job_id,
+                                               jobs.c.owner == self.owner)
+                         .values(heartbeat_at=time.time()))
+
+    def record_iteration(self, job_id: str, iteration: dict[str, Any],
+                         iterate: np.ndarray | None = None) -> None:
         k = iteration.get("iteration")
         if not isinstance(k, int) or isinstance(k, bool):
             raise JobError("an iteration record needs an integer 'iteration'")
@@ -261,14 +324,20 @@ class SqlJobStore:
         for key in ITERATION_COLUMNS:
             values.setdefault(key, None)
         values["extra"] = json.dumps(extra)
+        values["iterate"] = (None if iterate is None else
+                             np.ascontiguousarray(iterate, dtype="<f8").ravel().tobytes())
         with self._write() as conn:
             self._get(conn, job_id)
             self._upsert(conn, iterations, values)
+            now = time.time()
+            conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
+                updated_at=now, heartbeat_at=now))
 
-    def iterations(self, job_id: str) -> builtins.list[dict[str, Any]]:
+    def iterations(self, job_id: str, after: int = -1) -> builtins.list[dict[str, Any]]:
         cols = [iterations.c.iteration, *(iterations.c[c] for c in ITERATION_COLUMNS),
                 iterations.c.extra]
-        query = (sa.select(*cols).where(iterations.c.job_id == job_id)
+        query = (sa.select(*cols).where(iterations.c.job_id == job_id,
+                                        iterations.c.iteration > after)
                  .order_by(iterations.c.iteration))
         with self._read() as conn:
             self._get(conn, job_id)
@@ -282,16 +351,44 @@ class SqlJobStore:
             records.append(record)
         return records
 
+    def iterate(self, job_id: str, iteration: int) -> np.ndarray | None:
+        with self._read() as conn:
+            self._get(conn, job_id)
+            data = conn.execute(sa.select(iterations.c.iterate).where(
+                iterations.c.job_id == job_id, iterations.c.iteration == iteration)).scalar()
+        return None if data is None else np.frombuffer(data, dtype="<f8").copy()
+
     def request_cancel(self, job_id: str) -> Job:
         with self._write() as conn:
             job = self._get(conn, job_id)
             where = sa.update(jobs).where(jobs.c.id == job_id)
+            now = time.time()
             if job.status is JobStatus.QUEUED:
                 conn.execute(where.values(status=JobStatus.CANCELLED.value,
-                                          finished_at=time.time(), cancel_requested=True,
+                                          finished_at=now, cancel_requested=True,
+                                          updated_at=now,
                                           message="cancelled by request before it started"))
             elif job.status is JobStatus.RUNNING:
-                conn.execute(where.values(cancel_requested=True))
+                conn.execute(where.values(cancel_requested=True, updated_at=now))
+            else:
+                raise JobStateError(job_id, f"job {job_id} is {job.status.value}; only a "
+                                    "queued or running job can be cancelled")
+            return self._get(conn, job_id)
+
+    def requeue(self, job_id: str, spec: ProblemSpec | None = None) -> Job:
+        with self._write() as conn:
+            job = self._get(conn, job_id)
+            if job.status not in _RESUMABLE:
+                raise JobStateError(job_id, f"job {job_id} is {job.status.value}; only a "
+                                    "cancelled, failed or iteration-limited job can be "
+                                    "resumed")
+            values: dict[str, Any] = dict(
+                status=JobStatus.QUEUED.value, finished_at=None, cancel_requested=False,
+                error=None, result=None, updated_at=time.time(),
+                message=f"resumed after {job.status.value}")
+            if spec is not None:
+                values["spec"] = spec.model_dump_json()
+            conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(**values))
             return self._get(conn, job_id)
 
     def cancel_requested(self, job_id: str) -> bool:
@@ -306,11 +403,35 @@ class SqlJobStore:
             self._get(conn, job_id)
             conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
                 status=status.value, message=message, finished_at=time.time(),
+                updated_at=time.time(),
                 error=message if status is JobStatus.FAILED else None,
                 result=None if result is None else json.dumps(result)))
             return self._get(conn, job_id)
 
     # -- beyond the protocol ---------------------------------------------------------
+
+    def progress(self, job_ids: Sequence[str]) -> dict[str, dict[str, Any]]:
+        """Per job (those with iterations): ``iterations_done``, ``last_iteration``,
+        ``best_jump_height_m``, ``last_objective``, ``mean_iteration_s``, in two queries."""
+        if not job_ids:
+            return {}
+        it = iterations.c
+        agg = (sa.select(it.job_id, sa.func.count(), sa.func.max(it.iteration),
+                         sa.func.max(it.jump_height_m), sa.func.avg(it.iteration_s))
+               .where(it.job_id.in_(list(job_ids))).group_by(it.job_id))
+        latest = (sa.select(it.job_id, sa.func.max(it.iteration).label("k"))
+                  .where(it.job_id.in_(list(job_ids))).group_by(it.job_id).subquery())
+        last = sa.select(it.job_id, it.objective).join(
+            latest, sa.and_(it.job_id == latest.c.job_id, it.iteration == latest.c.k))
+        out: dict[str, dict[str, Any]] = {}
+        with self._read() as conn:
+            for jid, n, k, best, mean_s in conn.execute(agg):
+                out[jid] = {"iterations_done": int(n), "last_iteration": int(k),
+                            "best_jump_height_m": best, "mean_iteration_s": mean_s,
+                            "last_objective": None}
+            for jid, objective in conn.execute(last):
+                out[jid]["last_objective"] = objective
+        return out
 
     def owner_of(self, job_id: str) -> str | None:
         """Who claimed the job (None while it is queued or if it was never claimed)."""

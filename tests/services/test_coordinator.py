@@ -15,8 +15,11 @@ import pytest
 
 from msk_services.coordinator import Coordinator
 from msk_services.evaluators import LocalEvaluator
-from msk_services.jobs import JobStatus, JobStore, SqliteJobStore
+from msk_services.jobs import JobStatus, JobStore
+from msk_services.outputs import EXPORTS
+from msk_services.replay import array_text, load_replay, replay_json
 from msk_services.spec import OptimizerSpec, ProblemSpec
+from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.sqp import SQPState
 
 
@@ -31,14 +34,14 @@ def evaluator() -> LocalEvaluator:
 
 
 def coordinator(store: JobStore, evaluator: LocalEvaluator, root: Path) -> Coordinator:
-    return Coordinator(store, lambda: evaluator, root, write_outputs=False)
+    return Coordinator(store, lambda: evaluator, root, write_report=False)
 
 
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory: pytest.TempPathFactory, evaluator: LocalEvaluator
-                  ) -> tuple[SqliteJobStore, str, Path]:
+                  ) -> tuple[SqlJobStore, str, Path]:
     root = tmp_path_factory.mktemp("whole")
-    store = SqliteJobStore(root / "jobs.db")
+    store = SqlJobStore(sqlite_url(root / "jobs.db"))
     job_id = store.submit(tiny(2))
     coord = coordinator(store, evaluator, root / "runs")
     assert coord.run_once() is True
@@ -47,7 +50,7 @@ def uninterrupted(tmp_path_factory: pytest.TempPathFactory, evaluator: LocalEval
 
 
 def test_a_queued_job_runs_to_its_limit_with_every_iteration_recorded(
-        uninterrupted: tuple[SqliteJobStore, str, Path]) -> None:
+        uninterrupted: tuple[SqlJobStore, str, Path]) -> None:
     store, job_id, run_dir = uninterrupted
     job = store.get(job_id)
     assert job.status is JobStatus.ITERATION_LIMIT, job.message
@@ -63,7 +66,7 @@ def test_a_queued_job_runs_to_its_limit_with_every_iteration_recorded(
 
 def test_a_job_cancelled_mid_run_stops_within_one_iteration(
         tmp_path: Path, evaluator: LocalEvaluator) -> None:
-    store = SqliteJobStore(tmp_path / "jobs.db")
+    store = SqlJobStore(sqlite_url(tmp_path / "jobs.db"))
     job_id = store.submit(tiny(3))
     asked: dict[str, int] = {}
 
@@ -98,15 +101,16 @@ class CrashAfterFirstIteration:
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
 
-    def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
-        self.inner.record_iteration(job_id, iteration)
+    def record_iteration(self, job_id: str, iteration: dict[str, Any],
+                         iterate: np.ndarray | None = None) -> None:
+        self.inner.record_iteration(job_id, iteration, iterate)
         raise Crash
 
 
 def test_a_restarted_coordinator_resumes_the_running_job_bit_for_bit(
         tmp_path: Path, evaluator: LocalEvaluator,
-        uninterrupted: tuple[SqliteJobStore, str, Path]) -> None:
-    store = SqliteJobStore(tmp_path / "jobs.db")
+        uninterrupted: tuple[SqlJobStore, str, Path]) -> None:
+    store = SqlJobStore(sqlite_url(tmp_path / "jobs.db"))
     job_id = store.submit(tiny(2))
     crashing = coordinator(CrashAfterFirstIteration(store), evaluator,  # type: ignore[arg-type]
                            tmp_path / "runs")
@@ -129,13 +133,14 @@ def test_a_restarted_coordinator_resumes_the_running_job_bit_for_bit(
 
 def test_a_stopped_coordinator_leaves_its_job_running_for_the_next(
         tmp_path: Path, evaluator: LocalEvaluator) -> None:
-    store = SqliteJobStore(tmp_path / "jobs.db")
+    store = SqlJobStore(sqlite_url(tmp_path / "jobs.db"))
     job_id = store.submit(tiny(1))  # one iteration: the restart only finishes it
     first = coordinator(store, evaluator, tmp_path / "runs")
 
     class StopAfterFirst(CrashAfterFirstIteration):
-        def record_iteration(self, job_id: str, iteration: dict[str, Any]) -> None:
-            self.inner.record_iteration(job_id, iteration)
+        def record_iteration(self, job_id: str, iteration: dict[str, Any],
+                             iterate: np.ndarray | None = None) -> None:
+            self.inner.record_iteration(job_id, iteration, iterate)
             first.stop()
 
     first.store = StopAfterFirst(store)  # type: ignore[assignment]
@@ -147,3 +152,26 @@ def test_a_stopped_coordinator_leaves_its_job_running_for_the_next(
     job = store.get(job_id)
     assert job.status is JobStatus.ITERATION_LIMIT, job.message
     assert job.result is not None and job.result["iterations"] == 1
+
+
+def test_a_finished_job_keeps_its_iterates_exports_and_replay_in_the_store(
+        uninterrupted: tuple[SqlJobStore, str, Path]) -> None:
+    store, job_id, run_dir = uninterrupted
+    final = SQPState.load(run_dir / "state")
+    x2 = store.iterate(job_id, 2)
+    assert x2 is not None and np.array_equal(x2, final.x)
+    names = store.artifact_names(job_id)
+    for export in EXPORTS:
+        stored = array_text(store.get_artifact(job_id, f"export/{export}"))
+        assert stored == (run_dir / export).read_text()
+    arrays, meta = load_replay(lambda n: store.get_artifact(job_id, n), lambda: names)
+    doc = replay_json(arrays, meta, job_id=job_id, fps=50.0)
+    nframe = len(doc["time"])
+    assert nframe > 5 and doc["fps"] == pytest.approx(50.0)
+    assert [b["name"] for b in doc["bodies"]][:2] == ["pelvis", "hat"]
+    assert np.shape(doc["frames"]["body_pos"]) == (nframe, 10, 3)
+    assert np.shape(doc["muscles"]["paths"])[:2] == (nframe, 54)
+    assert len(doc["series"]["excitation"]) == 27
+    # the replay's pelvis height is the trajectory's q2 (paper units: metres)
+    pelvis_y = np.array(doc["frames"]["body_pos"])[:, 0, 1]
+    assert np.allclose(pelvis_y, doc["series"]["angles_deg"]["pelvis_ty"], atol=2e-4)

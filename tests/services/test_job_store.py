@@ -21,7 +21,13 @@ from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
 
-from msk_services.jobs import JobError, JobStatus, JobStore, SqliteJobStore, UnknownJobError
+from msk_services.jobs import (
+    JobError,
+    JobStateError,
+    JobStatus,
+    JobStore,
+    UnknownJobError,
+)
 from msk_services.spec import ProblemSpec
 from msk_services.sqlstore import (
     SqlJobStore,
@@ -84,9 +90,8 @@ POSTGRES = _Postgres(POSTGRES_ADMIN)
 # name -> factory(tmp_path) giving a new store on a fresh database; the factory may
 # be called again with the same path for a second connection to the same database
 STORES: dict[str, Callable[[Path], JobStore]] = {
-    "sqlite": lambda tmp: SqliteJobStore(tmp / "jobs.db"),
-    "sql-sqlite": lambda tmp: SqlJobStore(sqlite_url(tmp / "sql.db")),
-    "sql-postgresql": lambda tmp: SqlJobStore(POSTGRES.url(tmp)),
+    "sqlite": lambda tmp: SqlJobStore(sqlite_url(tmp / "sql.db")),
+    "postgresql": lambda tmp: SqlJobStore(POSTGRES.url(tmp)),
 }
 # the SQL databases, for the cases beyond the protocol (artifacts, migrations)
 SQL_URLS: dict[str, Callable[[Path], str]] = {
@@ -209,14 +214,75 @@ def test_finish_records_status_message_and_result(store: JobStore) -> None:
     assert job.status is JobStatus.ITERATION_LIMIT and job.message == "iteration limit reached"
     assert store.get(job_id).result == {"iterations": 2, "jump_height_m": 0.1}
     assert store.get(job_id).finished_at is not None
-    assert store.request_cancel(job_id).status is JobStatus.ITERATION_LIMIT  # left alone
+    with pytest.raises(JobStateError, match="iteration_limit"):
+        store.request_cancel(job_id)
+    assert store.get(job_id).status is JobStatus.ITERATION_LIMIT  # left alone
     with pytest.raises(JobError, match="terminal"):
         store.finish(job_id, JobStatus.RUNNING, "no")
+
+
+def test_a_stopped_job_is_requeued_to_continue_and_others_refuse(store: JobStore) -> None:
+    job_id = store.submit(spec("a"))
+    with pytest.raises(JobStateError, match="queued"):
+        store.requeue(job_id)
+    store.claim_next()
+    with pytest.raises(JobStateError, match="running"):
+        store.requeue(job_id)
+    store.finish(job_id, JobStatus.CANCELLED, "cancelled at iteration 3 by request")
+    more = spec("a").model_copy(update={"optimizer": spec("a").optimizer.model_copy(
+        update={"max_iterations": 9})})
+    job = store.requeue(job_id, more)
+    assert job.status is JobStatus.QUEUED and job.finished_at is None and job.result is None
+    assert not job.cancel_requested and "resumed" in job.message
+    assert job.problem_spec().optimizer.max_iterations == 9
+    claimed = store.claim_next()
+    assert claimed is not None and claimed.id == job_id
+    store.finish(job_id, JobStatus.CONVERGED, "converged")
+    with pytest.raises(JobStateError, match="converged"):
+        store.requeue(job_id)
+
+
+def test_paging_newest_first_filters_and_counts(store: JobStore) -> None:
+    ids = [store.submit(spec(f"j{i}")) for i in range(5)]
+    store.claim_next()
+    assert [j.id for j in store.list(limit=2, offset=1, newest_first=True)] == [ids[3], ids[2]]
+    assert [j.id for j in store.list(limit=2)] == ids[:2]
+    assert [j.id for j in store.list(JobStatus.QUEUED, newest_first=True)] == ids[:0:-1]
+    assert store.count() == 5 and store.count(JobStatus.RUNNING) == 1
+
+
+def test_iterates_round_trip_bit_for_bit(store: JobStore) -> None:
+    job_id = store.submit(spec("a"))
+    x = np.random.default_rng(1).random(432)
+    x[3] = 1.0 / 3.0
+    store.record_iteration(job_id, {"iteration": 1, "objective": -0.2}, iterate=x)
+    store.record_iteration(job_id, {"iteration": 2, "objective": -0.3})
+    back = store.iterate(job_id, 1)
+    assert back is not None and back.dtype == np.float64 and np.array_equal(back, x)
+    assert store.iterate(job_id, 2) is None and store.iterate(job_id, 7) is None
+    assert [r["iteration"] for r in store.iterations(job_id, after=1)] == [2]
+
+
+def test_a_lease_passes_on_only_when_its_holder_goes_quiet(
+        make_store: Callable[[], JobStore]) -> None:
+    first, second = make_store(), make_store()
+    first.owner, second.owner = "coordinator-a", "coordinator-b"
+    job_id = first.submit(spec("a"))
+    assert first.claim_next() is not None
+    assert second.claim_stale(lease_s=60.0) == []  # a's lease is fresh
+    first.heartbeat(job_id)
+    (taken,) = second.claim_stale(lease_s=0.0)  # a went quiet: b takes over
+    assert taken.id == job_id and taken.owner == "coordinator-b"
+    assert first.claim_stale(lease_s=60.0) == []  # b holds a fresh lease now
+    again = second.claim_stale(lease_s=60.0)  # its own job after a restart: at once
+    assert [j.id for j in again] == [job_id]
 
 
 def test_unknown_ids_raise_an_error_naming_the_id(store: JobStore) -> None:
     calls: list[Callable[[], object]] = [
         lambda: store.get("nosuchjob"), lambda: store.iterations("nosuchjob"),
+        lambda: store.requeue("nosuchjob"), lambda: store.heartbeat("nosuchjob"),
+        lambda: store.iterate("nosuchjob", 1),
         lambda: store.request_cancel("nosuchjob"), lambda: store.cancel_requested("nosuchjob"),
         lambda: store.record_iteration("nosuchjob", {"iteration": 1}),
         lambda: store.finish("nosuchjob", JobStatus.FAILED, "x")]

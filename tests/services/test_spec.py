@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from pydantic import ValidationError
 
-from msk_services.spec import ProblemSpec, SpecError, load_spec
+from msk_services.spec import ProblemSpec, SpecError, examples, load_spec
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -33,6 +33,7 @@ def test_the_examples_are_valid() -> None:
     assert paper == ProblemSpec()
     quick = load_spec(EXAMPLES / "quick.json")
     assert quick.optimizer.max_iterations <= 3
+    assert examples() == {"paper-squat-jump": paper, "quick": quick}  # what the API offers
 
 
 @pytest.mark.parametrize(("patch", "field"), [

@@ -1,0 +1,165 @@
+"""The API's response and request bodies (docs/api.md), as pydantic models."""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from msk_services.jobs import Job, JobStatus
+from msk_services.spec import ProblemSpec
+
+
+class JobSummary(BaseModel):
+    id: str
+    name: str
+    status: JobStatus
+    created_at: float
+    started_at: float | None
+    finished_at: float | None
+    updated_at: float | None
+    message: str
+    cancel_requested: bool
+    owner: str | None
+    iterations_done: int = Field(description="iterations recorded so far")
+    max_iterations: int = Field(description="the job's iteration budget")
+    n_unknowns: int
+    best_jump_height_m: float | None = Field(description="best of the recorded iterations")
+    last_objective: float | None
+    seconds_per_iteration: float | None
+    eta_s: float | None = Field(description="running jobs: upper bound from the budget")
+
+    @classmethod
+    def of(cls, job: Job, progress: dict[str, Any] | None) -> JobSummary:
+        spec = job.problem_spec()
+        p = progress or {}
+        done = int(p.get("iterations_done", 0))
+        last = int(p.get("last_iteration", 0))
+        per_it = p.get("mean_iteration_s")
+        eta = None
+        if job.status is JobStatus.RUNNING and per_it is not None:
+            eta = max(0, spec.optimizer.max_iterations - last) * float(per_it)
+        return cls(id=job.id, name=job.name, status=job.status, created_at=job.created_at,
+                   started_at=job.started_at, finished_at=job.finished_at,
+                   updated_at=job.updated_at, message=job.message,
+                   cancel_requested=job.cancel_requested, owner=job.owner,
+                   iterations_done=done, max_iterations=spec.optimizer.max_iterations,
+                   n_unknowns=spec.n_unknowns, best_jump_height_m=p.get("best_jump_height_m"),
+                   last_objective=p.get("last_objective"), seconds_per_iteration=per_it,
+                   eta_s=eta)
+
+
+class JobDetail(JobSummary):
+    spec: ProblemSpec
+    result: dict[str, Any] | None
+    error: str | None
+
+    @classmethod
+    def of_job(cls, job: Job, progress: dict[str, Any] | None) -> JobDetail:
+        summary = JobSummary.of(job, progress)
+        return cls(**summary.model_dump(), spec=job.problem_spec(), result=job.result,
+                   error=job.error)
+
+
+class JobPage(BaseModel):
+    items: list[JobSummary]
+    total: int
+    limit: int
+    offset: int
+
+
+class Iteration(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+    iteration: int
+    max_iterations: int | None = None
+    objective: float | None = None
+    jump_height_m: float | None = None
+    step_norm: float | None = None
+    trust_radius: float | None = None
+    iteration_s: float | None = None
+    sim_s: float | None = None
+    optimizer_s: float | None = None
+    sims: int | None = None
+    liftoff_time_s: float | None = None
+
+
+class IterationPage(BaseModel):
+    items: list[Iteration]
+
+
+class IterateOut(BaseModel):
+    iteration: int
+    iterate: list[float] = Field(description="the unknowns after this iteration, in [0, 1]")
+
+
+class ComparisonRow(BaseModel):
+    metric: str
+    unit: str
+    result: str
+    paper: str
+    subjects: str
+    within: str
+    source: str
+
+
+class ResultOut(BaseModel):
+    summary: dict[str, Any]
+    comparison: list[ComparisonRow]
+
+
+class ExportItem(BaseModel):
+    name: str
+    url: str
+    media_type: str
+
+
+class ExportList(BaseModel):
+    items: list[ExportItem]
+
+
+class ResumeRequest(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    max_iterations: int | None = Field(None, ge=1, le=100_000,
+                                       description="a new iteration budget")
+
+
+class Worker(BaseModel):
+    name: str
+    kind: Literal["local", "celery"]
+    concurrency: int
+    threads: int
+    active_tasks: int
+    busy: float = Field(ge=0.0, le=1.0)
+    processed: int | None
+
+
+class WorkerList(BaseModel):
+    mode: Literal["embedded", "distributed"]
+    workers: list[Worker]
+    error: str | None = None
+
+
+class Health(BaseModel):
+    status: Literal["ok"]
+    mode: Literal["embedded", "distributed"]
+    database: str
+    auth_required: bool
+    version: str
+    jobs: dict[str, int]
+
+
+class Example(BaseModel):
+    name: str
+    spec: ProblemSpec
+
+
+class ExampleList(BaseModel):
+    items: list[Example]
+
+
+class ModelInfo(BaseModel):
+    muscles: list[str]
+    coordinates: list[str]
+    defaults: ProblemSpec

@@ -1,0 +1,58 @@
+"""What ``msk serve`` is configured with: read from the environment once, at the entry point."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+from msk_services.sqlstore import database_url
+
+
+class ApiSettings(BaseModel):
+    """The API's settings. Defaults live here; ``from_env`` applies ``MSK_*`` overrides."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    data_dir: Path = Field(Path("data"), description="SQLite database and run directories")
+    database_url: str | None = Field(None, description="default: SQLite in data_dir")
+    broker_url: str | None = Field(None, description="set: distributed mode (Celery)")
+    api_token: str | None = Field(None, description="bearer token for mutating requests")
+    max_body_bytes: int = Field(1_000_000, gt=0, description="largest accepted request body")
+    max_iterations: int = Field(2000, ge=1, description="largest iteration budget per job")
+    max_steps_per_simulation: int = Field(15_000, ge=1,
+                                          description="time_limit_s / timestep_s cap")
+    max_queued_jobs: int = Field(100, ge=1, description="queued jobs beyond this: 429")
+    events_poll_s: float = Field(0.5, gt=0.0, description="how often event feeds poll")
+    keepalive_s: float = Field(15.0, gt=0.0, description="SSE comment interval")
+    runner_threads: int | None = Field(None, ge=1, description="embedded: C threads")
+    write_report: bool = Field(True, description="embedded: report.html per finished job")
+
+    @property
+    def mode(self) -> Literal["embedded", "distributed"]:
+        return "distributed" if self.broker_url else "embedded"
+
+    @property
+    def resolved_database_url(self) -> str:
+        return database_url(self.database_url or self.data_dir / "msk.db")
+
+    @property
+    def runs_dir(self) -> Path:
+        return self.data_dir / "runs"
+
+    @classmethod
+    def from_env(cls, env: Mapping[str, str] | None = None, **overrides: object
+                 ) -> ApiSettings:
+        """Settings from ``MSK_DATA_DIR``, ``MSK_DATABASE_URL``, ``MSK_BROKER_URL``,
+        ``MSK_API_TOKEN``; keyword ``overrides`` (command-line flags) win."""
+        e = os.environ if env is None else env
+        values: dict[str, object] = {}
+        for key, name in (("data_dir", "MSK_DATA_DIR"), ("database_url", "MSK_DATABASE_URL"),
+                          ("broker_url", "MSK_BROKER_URL"), ("api_token", "MSK_API_TOKEN")):
+            if e.get(name):
+                values[key] = e[name]
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        return cls.model_validate(values)

@@ -1,0 +1,209 @@
+"""The optimal jump as arrays for plots and a 3D replay, stored with the job.
+
+``build_replay`` turns a recorded ``Trajectory`` into named float arrays (body
+poses, muscle paths, foot forces, the plotted series) plus a small JSON-ready
+``meta`` (names, static geometry, figure panels); the coordinator stores both as
+job artifacts (``replay/<name>``, ``replay/meta``), so whoever serves them needs
+no model. ``replay_json`` assembles the document of docs/api.md's ``Trajectory``
+from them, at any frame rate up to the recorded one. World frame: metres, y up.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from msk_model.model import JumpModel
+from msk_model.simulate import Trajectory
+from msk_services.outputs import ANGLE_FIGURES, center_of_pressure, liftoff_time
+
+REPLAY_FPS = 500.0
+"""The frame rate the replay is stored at (every 2 ms of the 1 kHz record)."""
+
+_GEOM_TYPES = {int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+               int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+               int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+               int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+               int(mujoco.mjtGeom.mjGEOM_BOX): "box"}
+
+
+def _name(mj: mujoco.MjModel, kind: mujoco.mjtObj, i: int) -> str:
+    return mujoco.mj_id2name(mj, kind, i) or ""
+
+
+def _static_bodies(mj: mujoco.MjModel) -> list[dict[str, Any]]:
+    """The segments and their visual geoms in the body frame (wrap cylinders left out)."""
+    bodies: list[dict[str, Any]] = []
+    for b in range(1, mj.nbody):
+        geoms = []
+        for g in range(mj.ngeom):
+            if int(mj.geom_bodyid[g]) != b or int(mj.geom_type[g]) not in _GEOM_TYPES:
+                continue
+            if _name(mj, mujoco.mjtObj.mjOBJ_GEOM, g).startswith("wrap_"):
+                continue
+            geoms.append({"type": _GEOM_TYPES[int(mj.geom_type[g])],
+                          "size": [float(v) for v in mj.geom_size[g]],
+                          "pos": [float(v) for v in mj.geom_pos[g]],
+                          "quat": [float(v) for v in mj.geom_quat[g]],
+                          "rgba": [round(float(v), 3) for v in mj.geom_rgba[g]]})
+        bodies.append({"name": _name(mj, mujoco.mjtObj.mjOBJ_BODY, b), "geoms": geoms})
+    return bodies
+
+
+def _muscle_paths(mj: mujoco.MjModel, d: mujoco.MjData) -> list[np.ndarray]:
+    """Each tendon's path points (k, 3) in the current ``d`` (after mj_fwdPosition)."""
+    xpos = np.asarray(d.wrap_xpos).reshape(-1, 3)
+    obj = np.asarray(d.wrap_obj).reshape(-1)
+    paths = []
+    for t in range(mj.ntendon):
+        adr, num = int(d.ten_wrapadr[t]), int(d.ten_wrapnum[t])
+        keep = obj[adr:adr + num] != -2  # drop pulley markers
+        paths.append(xpos[adr:adr + num][keep])
+    return paths
+
+
+def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
+                 fps: float = REPLAY_FPS) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The replay arrays (frames at ``fps`` or the record's rate, whichever is lower)
+    and the JSON-ready meta. Muscle paths are padded to one point count by repeating
+    each path's last point."""
+    mj = model.mj
+    t = np.asarray(traj.time)
+    step = max(1, round((1.0 / fps) / max(float(np.median(np.diff(t))), 1e-9))) \
+        if t.size > 1 else 1
+    idx = np.unique(np.r_[np.arange(0, t.size, step), t.size - 1])
+    d = mujoco.MjData(mj)
+    nb = mj.nbody - 1
+    body_pos = np.empty((idx.size, nb, 3))
+    body_quat = np.empty((idx.size, nb, 4))
+    frames_paths: list[list[np.ndarray]] = []
+    for k, i in enumerate(idx):
+        d.qpos[:] = traj.q[i]
+        mujoco.mj_fwdPosition(mj, d)
+        body_pos[k] = d.xpos[1:]
+        body_quat[k] = d.xquat[1:]
+        frames_paths.append(_muscle_paths(mj, d))
+    npoint = max(len(p) for fp in frames_paths for p in fp)
+    paths = np.empty((idx.size, mj.ntendon, npoint, 3))
+    for k, fp in enumerate(frames_paths):
+        for m, p in enumerate(fp):
+            paths[k, m, :len(p)] = p
+            paths[k, m, len(p):] = p[-1]
+    cop, _ = center_of_pressure(model, traj)
+    foot_force = np.stack([traj.grf_right, traj.grf_left], axis=1)
+    grf = traj.grf_total
+    com_acc = traj.com_acc
+    arrays = {
+        "time": t[idx], "body_pos": body_pos, "body_quat": body_quat, "muscle_paths": paths,
+        "activation": np.asarray(traj.activation)[idx],
+        "excitation": np.asarray(traj.excitation)[idx],
+        "cop": cop[idx], "foot_force": foot_force[idx],
+        "grf": grf[idx], "com": np.asarray(traj.com)[idx],
+        "com_vel": np.asarray(traj.com_vel)[idx], "com_acc": com_acc[idx],
+        "q_paper": model.to_paper_units(np.asarray(traj.q))[idx],
+    }
+    lift = liftoff_time(traj)
+    meta = {
+        "fps": round(1.0 / (step * float(np.median(np.diff(t)))), 3) if t.size > 1 else 0.0,
+        "liftoff_time_s": None if not np.isfinite(lift) else float(lift),
+        "lifted_off": traj.result.liftoff_time is not None,
+        "standing_com_height_m": float(standing_com_height),
+        "muscles": list(model.muscle_names),
+        "coordinates": list(model.coordinates),
+        "bodies": _static_bodies(mj),
+        "figures": {key: {"title": title, "panels": [list(p) for p in panels]}
+                    for key, _png, title, panels in ANGLE_FIGURES},
+    }
+    return arrays, meta
+
+
+def _rounded(a: np.ndarray, decimals: int) -> Any:
+    """Nested lists of ``a`` rounded to ``decimals``; NaN and infinity become None."""
+    r = np.round(np.asarray(a, dtype=np.float64), decimals)
+    if np.isfinite(r).all():
+        return r.tolist()
+    obj = r.astype(object)
+    obj[~np.isfinite(r)] = None
+    return obj.tolist()
+
+
+def replay_json(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], *,
+                job_id: str, fps: float | None = None) -> dict[str, Any]:
+    """docs/api.md's ``Trajectory`` from stored replay arrays, subsampled to ``fps``
+    (None: as stored). Positions are rounded to 0.1 mm, angles to 0.001 deg."""
+    t = np.asarray(arrays["time"])
+    stored_fps = float(meta.get("fps") or 0.0)
+    step = 1
+    if fps is not None and stored_fps > 0 and fps < stored_fps:
+        step = max(1, round(stored_fps / fps))
+    idx = np.unique(np.r_[np.arange(0, t.size, step), t.size - 1]) if t.size else \
+        np.arange(0)
+
+    def pick(name: str) -> np.ndarray:
+        return np.asarray(arrays[name])[idx]
+
+    muscles: list[str] = list(meta["muscles"])
+    right = [i for i, m in enumerate(muscles) if m.endswith("_r")]
+    excitation, activation = pick("excitation"), pick("activation")
+    grf = pick("grf")
+    q = pick("q_paper")
+    series = {
+        "excitation": {muscles[i][:-2]: _rounded(excitation[:, i], 4) for i in right},
+        "activation": {muscles[i][:-2]: _rounded(activation[:, i], 4) for i in right},
+        "grf": {"vertical_n": _rounded(grf[:, 1], 2), "fore_aft_n": _rounded(grf[:, 0], 2),
+                "lateral_n": _rounded(grf[:, 2], 2)},
+        "com": {"height_m": _rounded(pick("com")[:, 1], 5),
+                "velocity_m_s": _rounded(pick("com_vel")[:, 1], 4),
+                "acceleration_m_s2": _rounded(pick("com_acc")[:, 1], 3)},
+        "angles_deg": {c: _rounded(q[:, k], 5 if k < 3 else 3)  # q1-q3 in metres
+                       for k, c in enumerate(meta["coordinates"])},
+    }
+    return {
+        "job_id": job_id,
+        "fps": round(stored_fps / step, 3) if stored_fps else 0.0,
+        "liftoff_time_s": meta.get("liftoff_time_s"),
+        "lifted_off": meta.get("lifted_off"),
+        "standing_com_height_m": meta.get("standing_com_height_m"),
+        "time": _rounded(t[idx], 4),
+        "series": series,
+        "figures": meta["figures"],
+        "bodies": meta["bodies"],
+        "frames": {"body_pos": _rounded(pick("body_pos"), 4),
+                   "body_quat": _rounded(pick("body_quat"), 5)},
+        "muscles": {"names": muscles, "paths": _rounded(pick("muscle_paths"), 4),
+                    "activation": _rounded(activation, 3)},
+        "feet": {"cop": _rounded(pick("cop"), 4), "force": _rounded(pick("foot_force"), 1)},
+    }
+
+
+def store_replay(put: Callable[[str, np.ndarray], None], arrays: Mapping[str, np.ndarray],
+                 meta: Mapping[str, Any]) -> None:
+    """Save the replay through ``put(name, array)``: ``replay/<name>`` per array and
+    ``replay/meta`` as UTF-8 JSON bytes (uint8)."""
+    for name, a in arrays.items():
+        put(f"replay/{name}", np.asarray(a, dtype=np.float64))
+    put("replay/meta", text_array(json.dumps(meta)))
+
+
+def load_replay(get: Callable[[str], np.ndarray],
+                names: Callable[[], list[str]]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The arrays and meta saved by :func:`store_replay` (``KeyError`` if none were)."""
+    stored = [n for n in names() if n.startswith("replay/")]
+    if "replay/meta" not in stored:
+        raise KeyError("replay/meta")
+    meta = json.loads(array_text(get("replay/meta")))
+    arrays = {n[len("replay/"):]: get(n) for n in stored if n != "replay/meta"}
+    return arrays, meta
+
+
+def text_array(text: str) -> np.ndarray:
+    """UTF-8 bytes of ``text`` as a uint8 array (how files are kept as artifacts)."""
+    return np.frombuffer(text.encode("utf-8"), dtype=np.uint8).copy()
+
+
+def array_text(a: np.ndarray) -> str:
+    return np.asarray(a, dtype=np.uint8).tobytes().decode("utf-8")
