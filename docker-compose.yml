@@ -60,7 +60,12 @@ services:
 
   api:
     <<: *app
+    # distributed mode (MSK_BROKER_URL is set): serves the API and dashboard; the
+    # coordinator and workers run the jobs. Set MSK_API_TOKEN to guard every POST.
     command: ["msk", "serve", "--host", "0.0.0.0", "--port", "8000"]
+    environment:
+      <<: *env
+      MSK_API_TOKEN: ${MSK_API_TOKEN:-}
     ports:
       - "127.0.0.1:${MSK_API_PORT:-8000}:8000"
     depends_on:
@@ -78,7 +83,11 @@ services:
 
   coordinator:
     <<: *app
-    command: ["msk", "coordinator"]
+    # run directories (SQP state after every iteration) survive a restart on a volume;
+    # results, exports and replays go to PostgreSQL
+    command: ["msk", "coordinator", "--runs", "/var/lib/msk/runs"]
+    volumes:
+      - coordinator-runs:/var/lib/msk/runs
     depends_on:
       redis:
         condition: service_healthy
@@ -114,3 +123,4 @@ services:
 volumes:
   redis-data:
   postgres-data:
+  coordinator-runs:

@@ -11,6 +11,7 @@ COPY model model
 COPY services services
 COPY worker worker
 COPY api api
+COPY web web
 COPY cli cli
 RUN python -m venv /opt/msk/venv \
     && /opt/msk/venv/bin/pip install --no-cache-dir '.[monitoring]'
@@ -25,7 +26,8 @@ ENV PATH=/opt/msk/venv/bin:$PATH \
     PYTHONUNBUFFERED=1 \
     PYTHONDONTWRITEBYTECODE=1
 # the native cache must be writable by its user, or msk_model looks elsewhere and recompiles
-RUN useradd --create-home --uid 10001 msk && chown -R msk:msk /opt/msk/native
+RUN useradd --create-home --uid 10001 msk && chown -R msk:msk /opt/msk/native \
+    && mkdir -p /var/lib/msk/runs && chown -R msk:msk /var/lib/msk
 USER msk
 WORKDIR /home/msk
 # the default role; compose and the chart say which one each container plays

@@ -21,6 +21,7 @@ from typing import Annotated, Any, Protocol
 
 import numpy as np
 from fastapi import Depends, FastAPI, Header, HTTPException, Path, Query, Request, status
+from fastapi.middleware.gzip import GZipMiddleware
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from sse_starlette.sse import EventSourceResponse
@@ -212,6 +213,8 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
                               "(Anderson & Pandy 1999): submit problems, follow the "
                               "optimization, fetch results. docs/api.md in the repository.")
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    # trajectories are ~0.4 MB of JSON digits; event streams are excluded by Starlette
+    app.add_middleware(GZipMiddleware, minimum_size=1000)
 
     def authorize(authorization: Annotated[str | None, Header()] = None) -> None:
         if settings.api_token is None:

@@ -46,13 +46,14 @@ class ApiSettings(BaseModel):
     @classmethod
     def from_env(cls, env: Mapping[str, str] | None = None, **overrides: object
                  ) -> ApiSettings:
-        """Settings from ``MSK_DATA_DIR``, ``MSK_DATABASE_URL``, ``MSK_BROKER_URL``,
-        ``MSK_API_TOKEN``; keyword ``overrides`` (command-line flags) win."""
+        """Settings from ``MSK_<FIELD>`` variables (``MSK_DATA_DIR``, ``MSK_DATABASE_URL``,
+        ``MSK_BROKER_URL``, ``MSK_API_TOKEN``, ``MSK_MAX_QUEUED_JOBS``, ...); keyword
+        ``overrides`` (command-line flags) win. Empty variables count as unset."""
         e = os.environ if env is None else env
         values: dict[str, object] = {}
-        for key, name in (("data_dir", "MSK_DATA_DIR"), ("database_url", "MSK_DATABASE_URL"),
-                          ("broker_url", "MSK_BROKER_URL"), ("api_token", "MSK_API_TOKEN")):
-            if e.get(name):
-                values[key] = e[name]
+        for key in cls.model_fields:
+            value = e.get(f"MSK_{key.upper()}")
+            if value:
+                values[key] = value
         values.update({k: v for k, v in overrides.items() if v is not None})
         return cls.model_validate(values)

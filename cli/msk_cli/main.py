@@ -223,6 +223,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
                         stream=sys.stderr)
+    logging.getLogger("alembic").setLevel(logging.WARNING)
     settings = ApiSettings.from_env(data_dir=args.data_dir, runner_threads=args.threads,
                                     write_report=False if args.no_report else None)
     settings.data_dir.mkdir(parents=True, exist_ok=True)

@@ -305,9 +305,9 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     Keys of :data:`PAPER`: ``jump_height_m`` (eq. 10 on the final frame, where no spring
     can push any more: y + max(vy, 0)^2 / 2g, minus ``standing_com_height``),
     ``liftoff_time_s`` (the lift-off instant, else None), ``peak_vgrf_n`` (max total
-    vertical ground force), ``peak_foreaft_n`` (max |total fore-aft force|),
+    vertical ground force up to lift-off), ``peak_foreaft_n`` (max |total fore-aft force|),
     ``liftoff_vcom_mps`` (COM vertical velocity at lift-off), ``peak_acom_mps2`` (max of
-    ``traj.com_acc`` y), ``back_extension_deg`` (q7 at lift-off minus q7 at the first
+    ``traj.com_acc`` y up to lift-off), ``back_extension_deg`` (q7 at lift-off minus q7 at the first
     frame; extension > 0).
     Also ``onset_<M>_s`` for :data:`ONSET_MUSCLES` (right-side excitation, s from the
     start, see :func:`onset_time`; None for a muscle never above ``ONSET_MIN_PEAK``),
@@ -322,8 +322,8 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     peak_height = y_end + max(vy_end, 0.0) ** 2 / (2.0 * G)
     k = liftoff_frame(traj)
     y, vy = float(traj.com[k, 1]), float(traj.com_vel[k, 1])
-    grf = traj.grf_total
-    ifx = int(np.argmax(np.abs(grf[:, 0])))
+    grf = traj.grf_total[:k + 1]  # peaks of the push-off: a foot touching down again after
+    ifx = int(np.argmax(np.abs(grf[:, 0])))  # lift-off (a failed hop) is not the jump's
     qp = model.to_paper_units(traj.q)
     col = {c: i for i, c in enumerate(model.coordinates)}
     status = traj.result.status
@@ -333,7 +333,7 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
         "peak_vgrf_n": float(np.max(grf[:, 1])),
         "peak_foreaft_n": float(abs(grf[ifx, 0])),
         "liftoff_vcom_mps": vy,
-        "peak_acom_mps2": float(np.max(traj.com_acc[:, 1])),
+        "peak_acom_mps2": float(np.max(traj.com_acc[:k + 1, 1])),
         "back_extension_deg": float(qp[k, col["lumbar_extension"]]
                                     - qp[0, col["lumbar_extension"]]),
         "status": str(status.value),

@@ -8,6 +8,8 @@ from typing import Any
 
 from celery import Celery
 
+from msk_worker.tasks import THREADS_COMMAND
+
 
 class CeleryWorkers:
     """Asks the workers (a broadcast, ``timeout_s``) at most every ``cache_s`` seconds,
@@ -26,6 +28,10 @@ class CeleryWorkers:
             inspect = self.app.control.inspect(timeout=self.timeout_s)
             stats = inspect.stats() or {}
             active = inspect.active() or {}
+            threads: dict[str, Any] = {}
+            for reply in self.app.control.broadcast(THREADS_COMMAND, reply=True,
+                                                    timeout=self.timeout_s) or []:
+                threads.update(reply)
             found = []
             for name in sorted(stats):
                 s = stats[name]
@@ -35,7 +41,7 @@ class CeleryWorkers:
                 total = s.get("total", {}) if isinstance(s, dict) else {}
                 found.append({
                     "name": name, "kind": "celery", "concurrency": concurrency,
-                    "threads": int(_threads(s) or 1), "active_tasks": busy_tasks,
+                    "threads": _threads(threads.get(name)), "active_tasks": busy_tasks,
                     "busy": min(1.0, busy_tasks / concurrency),
                     "processed": int(sum(total.values())) if isinstance(total, dict) else None,
                 })
@@ -43,7 +49,7 @@ class CeleryWorkers:
             return found
 
 
-def _threads(stats: dict[str, Any]) -> int | None:
-    """Simulation threads per process, if the worker reported them (``msk_threads``)."""
-    value = stats.get("msk_threads") if isinstance(stats, dict) else None
-    return int(value) if isinstance(value, int | float) else None
+def _threads(reply: Any) -> int:
+    """Simulation threads per process from a worker's ``msk_threads`` reply (1 if none)."""
+    value = reply.get("threads") if isinstance(reply, dict) else None
+    return int(value) if isinstance(value, int | float) and value >= 1 else 1

@@ -23,6 +23,8 @@ from msk_worker.codec import Payload, decode_batch, encode_evaluations
 from msk_worker.settings import TASK_NAME
 
 _EVALUATORS: dict[int, LocalEvaluator] = {}
+THREADS_COMMAND = "msk_threads"
+"""The remote-control command a worker answers with its simulation threads per process."""
 
 
 @lru_cache(maxsize=16)
@@ -67,6 +69,13 @@ def register(app: Celery, *, threads: int | None) -> None:
         if getattr(sender, "app", None) is app and chosen["threads"] is None:
             cores = len(os.sched_getaffinity(0))
             chosen["threads"] = max(1, cores // max(1, int(sender.concurrency or 1)))
+
+    from celery.worker.control import inspect_command
+
+    @inspect_command(name=THREADS_COMMAND)
+    def _report_threads(state: Any) -> dict[str, int | None]:
+        """``GET /workers`` asks each worker how many simulation threads it runs."""
+        return {"threads": chosen["threads"]}
 
     @app.task(name=TASK_NAME, bind=True, shared=False, acks_late=True, ignore_result=False)
     def evaluate_batch(self: Any, spec_json: str, batch: Payload) -> Payload:

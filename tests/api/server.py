@@ -1,0 +1,117 @@
+"""A real ``msk serve`` process for the HTTP tests, and helpers to follow its events."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+MSK = str(Path(sys.executable).with_name("msk"))
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+@dataclass
+class Server:
+    """``msk serve`` on a free port over ``data_dir`` (embedded mode), with ``env`` added."""
+
+    data_dir: Path
+    env: Mapping[str, str] = field(default_factory=dict)
+    port: int = field(default_factory=free_port)
+    threads: int = 2
+    proc: subprocess.Popen[bytes] | None = None
+
+    @property
+    def url(self) -> str:
+        return f"http://127.0.0.1:{self.port}"
+
+    def start(self, timeout_s: float = 60.0) -> Server:
+        env = {k: v for k, v in os.environ.items() if not k.startswith("MSK_")}
+        env.update(self.env)
+        log = open(self.data_dir.parent / f"serve-{self.port}.log", "ab")  # noqa: SIM115
+        self.data_dir.mkdir(parents=True, exist_ok=True)
+        self.proc = subprocess.Popen(
+            [MSK, "serve", "--host", "127.0.0.1", "--port", str(self.port), "--data-dir",
+             str(self.data_dir), "--threads", str(self.threads), "--no-report",
+             "--loglevel", "INFO"], env=env, stdout=log, stderr=log)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"msk serve exited with {self.proc.returncode}; see {log.name}")
+            try:
+                if httpx.get(self.url + "/health", timeout=1.0).status_code == 200:
+                    return self
+            except httpx.HTTPError:
+                pass
+            time.sleep(0.2)
+        raise RuntimeError(f"msk serve did not answer within {timeout_s} s")
+
+    def stop(self, sig: int = signal.SIGTERM, timeout_s: float = 60.0) -> int:
+        assert self.proc is not None
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout_s)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        return int(self.proc.returncode)
+
+    def client(self, token: str | None = None) -> httpx.Client:
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
+        return httpx.Client(base_url=self.url, timeout=30.0, headers=headers)
+
+
+@dataclass
+class Event:
+    event: str
+    data: Any
+    id: str | None = None
+
+
+def events(client: httpx.Client, job_id: str, *, last_event_id: int | None = None,
+           timeout_s: float = 180.0) -> Iterator[Event]:
+    """The job's server-sent events, parsed, until the server closes the stream."""
+    headers = {"Last-Event-ID": str(last_event_id)} if last_event_id is not None else {}
+    with client.stream("GET", f"/jobs/{job_id}/events", headers=headers,
+                       timeout=httpx.Timeout(timeout_s)) as response:
+        response.raise_for_status()
+        assert response.headers["content-type"].startswith("text/event-stream")
+        current: dict[str, str] = {}
+        for line in response.iter_lines():
+            if line == "":
+                if "event" in current:
+                    yield Event(current["event"], json.loads(current.get("data", "null")),
+                                current.get("id"))
+                current = {}
+            elif not line.startswith(":"):
+                key, _, value = line.partition(":")
+                current[key] = value[1:] if value.startswith(" ") else value
+
+
+def follow(client: httpx.Client, job_id: str, **kwargs: Any) -> list[Event]:
+    """All events of the job until its ``end``."""
+    return list(events(client, job_id, **kwargs))
+
+
+def tiny_spec(max_iterations: int = 2, **changes: Any) -> dict[str, Any]:
+    """2 nodes, 0.45 s: about a second per iteration on 2 threads."""
+    spec: dict[str, Any] = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15,
+                            "time_limit_s": 0.45,
+                            "optimizer": {"max_iterations": max_iterations}}
+    spec.update(changes)
+    return spec

@@ -1,0 +1,47 @@
+"""A server with a token and a small queue: POST needs the bearer token, GET does not;
+a full queue answers 429 and takes the job once there is room."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from tests.api.server import Server, follow, tiny_spec
+
+TOKEN = "s3cret-token"
+
+
+@pytest.fixture(scope="module")
+def guarded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    root: Path = tmp_path_factory.mktemp("guarded")
+    srv = Server(root / "data", env={"MSK_API_TOKEN": TOKEN, "MSK_MAX_QUEUED_JOBS": "1"})
+    yield srv.start()
+    srv.stop()
+
+
+def test_mutations_need_the_bearer_token(guarded: Server) -> None:
+    with guarded.client() as anonymous, guarded.client(TOKEN) as owner, \
+            guarded.client("wrong") as intruder:
+        assert anonymous.get("/health").json()["auth_required"] is True
+        for client in (anonymous, intruder):
+            r = client.post("/jobs", json=tiny_spec(1))
+            assert r.status_code == 401 and "Bearer" in r.json()["detail"]
+            assert r.headers["www-authenticate"] == "Bearer"
+        r = owner.post("/jobs", json=tiny_spec(1))
+        assert r.status_code == 201
+        job_id = r.json()["id"]
+        assert anonymous.post(f"/jobs/{job_id}/cancel").status_code == 401
+        assert anonymous.get(f"/jobs/{job_id}").status_code == 200  # reading is open
+        follow(anonymous, job_id)
+
+
+def test_a_full_queue_answers_429(guarded: Server) -> None:
+    with guarded.client(TOKEN) as c:
+        codes = [c.post("/jobs", json=tiny_spec(1, name=f"q{i}")).status_code
+                 for i in range(4)]
+        assert codes[0] == 201 and 429 in codes  # at most one waits; the runner takes one
+        for job in c.get("/jobs").json()["items"]:
+            if job["status"] in ("queued", "running"):
+                follow(c, job["id"])
