@@ -188,6 +188,29 @@ class _ReplayCache:
         return value
 
 
+class _JobViewCache:
+    """Rendered ``JobDetail`` bytes per job version (id, updated_at, status, flag)."""
+
+    def __init__(self, size: int = 256) -> None:
+        self.size = size
+        self._items: OrderedDict[tuple[Any, ...], bytes] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, job: Job, render: Callable[[], bytes]) -> bytes:
+        key = (job.id, job.updated_at, job.status.value, job.cancel_requested, job.message)
+        with self._lock:
+            hit = self._items.get(key)
+            if hit is not None:
+                self._items.move_to_end(key)
+                return hit
+        body = render()
+        with self._lock:
+            self._items[key] = body
+            while len(self._items) > self.size:
+                self._items.popitem(last=False)
+        return body
+
+
 def create_app(settings: ApiSettings, store: SqlJobStore, *,
                runner: EmbeddedRunner | None = None,
                workers: WorkerSource | None = None) -> FastAPI:
@@ -195,6 +218,7 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     process, started and stopped with the app; ``workers`` reports the worker pool."""
     hub = EventHub(store.get, store.iterations, settings.events_poll_s)
     replays = _ReplayCache()
+    views = _JobViewCache()
     if workers is None and runner is not None:
         workers = LocalWorkers(runner, store, f"embedded@{store.owner.split('@')[-1]}")
 
@@ -302,8 +326,12 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
 
     @app.get("/jobs/{job_id}", response_model=JobDetail, tags=["jobs"],
              responses={404: {}})
-    def get_job(job_id: str) -> JobDetail:
-        return detail(store.get(job_id))
+    def get_job(job_id: str) -> Response:
+        # the most polled route: one primary-key read, then the rendered JSON of this
+        # version of the job (every change bumps updated_at) comes from a cache
+        job = store.get(job_id)
+        return Response(views.get(job, lambda: detail(job).model_dump_json().encode()),
+                        media_type="application/json")
 
     @app.get("/jobs/{job_id}/iterations", response_model=IterationPage, tags=["jobs"],
              responses={404: {}})

@@ -246,7 +246,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     if settings.api_token:
         print("msk: POST requests need 'Authorization: Bearer $MSK_API_TOKEN'", file=sys.stderr)
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.loglevel.lower(),
-                timeout_graceful_shutdown=5)
+                access_log=args.access_log, timeout_graceful_shutdown=5)
     return 0
 
 
@@ -392,6 +392,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="embedded mode: simulation threads (default: one per core)")
     sv.add_argument("--no-report", action="store_true",
                     help="embedded mode: skip report.html for finished jobs")
+    sv.add_argument("--access-log", action="store_true", help="log every request")
     sv.add_argument("--loglevel", default="INFO")
     sv.set_defaults(func=cmd_serve, broker=None)
 
