@@ -39,6 +39,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from msk_model import native
+from msk_model.io import finite_or_none
 from msk_model.model import JumpModel, load_model
 from msk_model.options import ModelOptions
 from msk_model.simulate import SAVE_EXTRA, Excitations, SimStatus, simulate
@@ -496,17 +497,6 @@ def _table(res: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _finite(obj: Any) -> Any:
-    """NaN and infinity (diverged runs) as null, so that the JSON is strict."""
-    if isinstance(obj, float):
-        return obj if np.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
@@ -521,7 +511,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     res = run(args.t_end, tuple(args.factors), tuple(args.dt), rtol=args.rtol,
               check_reference=args.check_reference)
-    print(json.dumps(_finite(res), indent=1) if args.json else _table(res))
+    print(json.dumps(finite_or_none(res), indent=1) if args.json else _table(res))
     return 0
 
 

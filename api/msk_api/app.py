@@ -15,7 +15,7 @@ import logging
 import math
 import threading
 from collections import OrderedDict
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Hashable
 from contextlib import asynccontextmanager
 from typing import Annotated, Any, Protocol
 
@@ -47,6 +47,7 @@ from msk_api.schemas import (
     WorkerList,
 )
 from msk_api.settings import ApiSettings
+from msk_model.io import finite_or_none
 from msk_model.muscles import ACTUATORS
 from msk_model.skeleton import coordinate_names
 from msk_services.jobs import Job, JobError, JobStateError, JobStatus, UnknownJobError
@@ -167,48 +168,25 @@ def _progress_of(iterations: list[dict[str, Any]]) -> dict[str, Any] | None:
             and math.isfinite(objective) else None}
 
 
-class _ReplayCache:
-    """Decoded replays of finished jobs, keyed by (job, finish time); a few kept."""
+class _LruCache:
+    """The ``size`` most recently used values by key, each made once by ``make``."""
 
-    def __init__(self, size: int = 8) -> None:
+    def __init__(self, size: int) -> None:
         self.size = size
-        self._items: OrderedDict[tuple[str, float], Any] = OrderedDict()
+        self._items: OrderedDict[Hashable, Any] = OrderedDict()
         self._lock = threading.Lock()
 
-    def get(self, key: tuple[str, float], load: Callable[[], Any]) -> Any:
+    def get(self, key: Hashable, make: Callable[[], Any]) -> Any:
         with self._lock:
             if key in self._items:
                 self._items.move_to_end(key)
                 return self._items[key]
-        value = load()
+        value = make()
         with self._lock:
             self._items[key] = value
             while len(self._items) > self.size:
                 self._items.popitem(last=False)
         return value
-
-
-class _JobViewCache:
-    """Rendered ``JobDetail`` bytes per job version (id, updated_at, status, flag)."""
-
-    def __init__(self, size: int = 256) -> None:
-        self.size = size
-        self._items: OrderedDict[tuple[Any, ...], bytes] = OrderedDict()
-        self._lock = threading.Lock()
-
-    def get(self, job: Job, render: Callable[[], bytes]) -> bytes:
-        key = (job.id, job.updated_at, job.status.value, job.cancel_requested, job.message)
-        with self._lock:
-            hit = self._items.get(key)
-            if hit is not None:
-                self._items.move_to_end(key)
-                return hit
-        body = render()
-        with self._lock:
-            self._items[key] = body
-            while len(self._items) > self.size:
-                self._items.popitem(last=False)
-        return body
 
 
 def create_app(settings: ApiSettings, store: SqlJobStore, *,
@@ -217,8 +195,8 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     """The API over ``store``. With ``runner`` (embedded mode) jobs run in this
     process, started and stopped with the app; ``workers`` reports the worker pool."""
     hub = EventHub(store.get, store.iterations, settings.events_poll_s)
-    replays = _ReplayCache()
-    views = _JobViewCache()
+    replays = _LruCache(8)  # decoded replays by (job, finish time)
+    views = _LruCache(256)  # rendered JobDetail bytes by job version
     if workers is None and runner is not None:
         workers = LocalWorkers(runner, store, f"embedded@{store.owner.split('@')[-1]}")
 
@@ -330,13 +308,14 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
         # the most polled route: one primary-key read, then the rendered JSON of this
         # version of the job (every change bumps updated_at) comes from a cache
         job = store.get(job_id)
-        return Response(views.get(job, lambda: detail(job).model_dump_json().encode()),
+        version = (job.id, job.updated_at, job.status.value, job.cancel_requested, job.message)
+        return Response(views.get(version, lambda: detail(job).model_dump_json().encode()),
                         media_type="application/json")
 
     @app.get("/jobs/{job_id}/iterations", response_model=IterationPage, tags=["jobs"],
              responses={404: {}})
     def iterations(job_id: str, after: Annotated[int, Query(ge=-1)] = -1) -> IterationPage:
-        return IterationPage(items=[Iteration(**_finite(r))
+        return IterationPage(items=[Iteration(**finite_or_none(r))
                                     for r in store.iterations(job_id, after)])
 
     @app.get("/jobs/{job_id}/iterations/{iteration}", response_model=IterateOut,
@@ -376,7 +355,7 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     def result(job_id: str) -> ResultOut:
         job = finished(job_id)
         summary = job.result or {}
-        return ResultOut(summary=_finite(summary), comparison=comparison_rows(summary))
+        return ResultOut(summary=finite_or_none(summary), comparison=comparison_rows(summary))
 
     @app.get("/jobs/{job_id}/trajectory", tags=["results"], responses={404: {}, 409: {}})
     def trajectory(job_id: str, fps: Annotated[float, Query(gt=0.0, le=1000.0)] = 100.0
@@ -451,15 +430,3 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     if STATIC_DIR.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC_DIR), name="static")
     return app
-
-
-def _finite(value: Any) -> Any:
-    """``value`` with every NaN and infinity (in dicts and lists too) as None."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
-

@@ -13,14 +13,15 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-import math
+import logging
 from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from msk_model.io import finite_or_none
 from msk_services.jobs import Job
 
-Snapshot = tuple[Job, list[dict[str, Any]]]
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -35,7 +36,6 @@ class JobFeed:
     iterations: list[dict[str, Any]] = field(default_factory=list)
     version: int = 0
     listeners: int = 0
-    error: BaseException | None = None
     _changed: asyncio.Condition = field(default_factory=asyncio.Condition)
     _task: asyncio.Task[None] | None = None
 
@@ -52,9 +52,9 @@ class JobFeed:
         """Poll once now and wake listeners if anything changed."""
         try:
             changed = await asyncio.to_thread(self._poll)
-            self.error = None
-        except Exception as exc:  # the store is down: listeners see it and retry
-            self.error, changed = exc, True
+        except Exception:  # the store is down: listeners keep what they have; next poll
+            log.warning("job %s: polling the store failed", self.job_id, exc_info=True)
+            return
         if changed:
             async with self._changed:
                 self.version += 1
@@ -142,7 +142,7 @@ async def job_events(hub: EventHub, job_id: str, after: int,
         while True:
             for record in list(feed.iterations):
                 if record["iteration"] > after:
-                    yield sse("iteration", _finite(record), record["iteration"])
+                    yield sse("iteration", finite_or_none(record), record["iteration"])
                     after = record["iteration"]
             job = feed.job
             if _key(job) != last_key:
@@ -156,9 +156,3 @@ async def job_events(hub: EventHub, job_id: str, after: int,
             version = feed.version
     finally:
         hub.release(feed)
-
-
-def _finite(record: dict[str, Any]) -> dict[str, Any]:
-    """NaN and infinity become null (JSON has neither)."""
-    return {k: None if isinstance(v, float) and not math.isfinite(v) else v
-            for k, v in record.items()}

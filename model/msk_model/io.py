@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -75,3 +77,15 @@ def write_trajectory_csv(path: Path, model: JumpModel, tr: Trajectory) -> None:
         w.writerow(trajectory_columns(model))
         for row in table:
             w.writerow([f"{x:.9g}" for x in row])
+
+
+def finite_or_none(value: Any) -> Any:
+    """``value`` with every NaN and infinity (in dicts, lists and tuples too) as None, so
+    that strict JSON (``allow_nan=False``) can carry it."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite_or_none(v) for v in value]
+    return value

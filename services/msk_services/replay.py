@@ -75,7 +75,7 @@ def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
     t = np.asarray(traj.time)
     step = max(1, round((1.0 / fps) / max(float(np.median(np.diff(t))), 1e-9))) \
         if t.size > 1 else 1
-    idx = np.unique(np.r_[np.arange(0, t.size, step), t.size - 1])
+    idx = _every(t.size, step)
     d = mujoco.MjData(mj)
     nb = mj.nbody - 1
     body_pos = np.empty((idx.size, nb, 3))
@@ -121,6 +121,11 @@ def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
     return arrays, meta
 
 
+def _every(n: int, step: int) -> np.ndarray:
+    """Frame indices 0, step, 2 step, ... of ``n`` frames, always with the last one."""
+    return np.unique(np.r_[np.arange(0, n, step), n - 1]) if n else np.arange(0)
+
+
 def _rounded(a: np.ndarray, decimals: int) -> Any:
     """Nested lists of ``a`` rounded to ``decimals``; NaN and infinity become None."""
     r = np.round(np.asarray(a, dtype=np.float64), decimals)
@@ -140,8 +145,7 @@ def replay_json(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], *,
     step = 1
     if fps is not None and stored_fps > 0 and fps < stored_fps:
         step = max(1, round(stored_fps / fps))
-    idx = np.unique(np.r_[np.arange(0, t.size, step), t.size - 1]) if t.size else \
-        np.arange(0)
+    idx = _every(t.size, step)
 
     def pick(name: str) -> np.ndarray:
         return np.asarray(arrays[name])[idx]

@@ -39,10 +39,15 @@ class Server:
     def url(self) -> str:
         return f"http://127.0.0.1:{self.port}"
 
+    @property
+    def log(self) -> Path:
+        """Where the server's output goes."""
+        return self.data_dir.parent / f"serve-{self.port}.log"
+
     def start(self, timeout_s: float = 60.0) -> Server:
         env = {k: v for k, v in os.environ.items() if not k.startswith("MSK_")}
         env.update(self.env)
-        log = open(self.data_dir.parent / f"serve-{self.port}.log", "ab")  # noqa: SIM115
+        log = open(self.log, "ab")  # noqa: SIM115
         self.data_dir.mkdir(parents=True, exist_ok=True)
         self.proc = subprocess.Popen(
             [MSK, "serve", "--host", "127.0.0.1", "--port", str(self.port), "--data-dir",

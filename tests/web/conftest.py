@@ -9,10 +9,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import socket
-import subprocess
-import sys
 import time
 import urllib.error
 import urllib.request
@@ -22,6 +18,8 @@ from pathlib import Path
 from typing import Any, cast
 
 import pytest
+
+from tests.api.server import Server as ServeProcess
 
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "test-artifacts" / "screenshots"
@@ -36,7 +34,6 @@ QUICK: dict[str, Any] = {"nodes": 4, "node_spacing_s": 0.08, "optimizer": {"max_
 @dataclass
 class Server:
     url: str
-    proc: subprocess.Popen[bytes]
     log: Path
     jobs: dict[str, str] = field(default_factory=dict)
     """Jobs the tests share, by role ("form": submitted from the form, "slow-rise": its
@@ -80,56 +77,13 @@ class Server:
         return self.jobs[role]
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-def _msk_command() -> list[str]:
-    exe = Path(sys.executable).with_name("msk")
-    if exe.exists():
-        return [str(exe)]
-    return [sys.executable, "-m", "msk_cli.main"]
-
-
 @pytest.fixture(scope="session")
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
-    data = tmp_path_factory.mktemp("msk-web-data")
-    log = data / "serve.log"
-    port = _free_port()
-    env = {k: v for k, v in os.environ.items() if k != "MSK_API_TOKEN"}
-    env.pop("MSK_DATABASE_URL", None)
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            [*_msk_command(), "serve", "--host", "127.0.0.1", "--port", str(port),
-             "--data-dir", str(data)],
-            stdout=out, stderr=subprocess.STDOUT, env=env, cwd=ROOT)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60.0
-    while True:
-        if proc.poll() is not None:
-            raise AssertionError(f"msk serve exited with {proc.returncode}:\n{log.read_text()}")
-        try:
-            with urllib.request.urlopen(url + "/health", timeout=2) as res:
-                if json.loads(res.read())["status"] == "ok":
-                    break
-        except (urllib.error.URLError, ConnectionError, TimeoutError, ValueError):
-            pass
-        if time.monotonic() > deadline:
-            proc.kill()
-            raise AssertionError(f"msk serve did not answer /health in 60 s:\n{log.read_text()}")
-        time.sleep(0.25)
-    srv = Server(url=url, proc=proc, log=log)
+    process = ServeProcess(tmp_path_factory.mktemp("msk-web") / "data").start()
     try:
-        yield srv
+        yield Server(url=process.url, log=process.log)
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=5)
+        process.stop()
 
 
 @pytest.fixture(scope="session")
