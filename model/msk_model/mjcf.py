@@ -120,7 +120,8 @@ def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: Mo
         attrs = {"name": jname, "type": c.kind, "pos": _fmt(jpos),
                  "axis": _fmt(_side_axis(c.axis, side)), "limited": "false"}
         if seg.inboard is not None:
-            attrs["damping"] = f"{options.damping:.6g}"
+            extra = options.mtp_damping if c.name == "mtp_angle" else 0.0
+            attrs["damping"] = f"{options.damping + extra:.6g}"
         if c.name == "mtp_angle" and options.mtp_stiffness > 0.0:
             attrs["stiffness"] = f"{options.mtp_stiffness:.6g}"
             attrs["springref"] = "0"

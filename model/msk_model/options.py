@@ -43,6 +43,7 @@ class ModelOptions:
     # and shoe bending stiffness that Anderson's ligament curve lacks; not a range limit, so
     # outside eq. 11 (docs/decisions/0018-forefoot.md)
     mtp_stiffness: float = 100.0
+    mtp_damping: float = 0.0  # N m s/rad, added to eq. 5's damping at each MTP joint (0018)
     muscles: bool = True  # False: muscles transmit no force (their states still evolve)
     implicit_force: bool = True  # linearly implicit update of the stiff force state
     # backward Euler for the ground springs' velocity terms: dampers, friction limit, no-pull

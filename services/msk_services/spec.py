@@ -39,6 +39,9 @@ class ModelSpec(_Strict):
     mtp_stiffness_nm_per_rad: float = Field(
         ModelOptions().mtp_stiffness, ge=0.0, le=5000.0,
         description="passive extension stiffness of each toe (MTP) joint, outside eq. 11")
+    mtp_damping_nms_per_rad: float = Field(
+        ModelOptions().mtp_damping, ge=0.0, le=100.0,
+        description="passive damping of each toe (MTP) joint, added to eq. 5's")
     force_length_width: float = Field(
         MuscleCurves().fl_width, ge=0.2, le=2.0,
         description="width w of the active force-length curve exp(-((l/l0 - 1)/w)^2)")
@@ -70,6 +73,7 @@ class ModelSpec(_Strict):
                             tau_fall=self.tau_fall_s, strength_scale=dict(self.strength_scale),
                             ligaments=self.ligaments, ground=GroundParams(**self.ground),
                             mtp_stiffness=self.mtp_stiffness_nm_per_rad,
+                            mtp_damping=self.mtp_damping_nms_per_rad,
                             curves=replace(MuscleCurves(), fl_width=self.force_length_width))
 
 
