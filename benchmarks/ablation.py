@@ -5,8 +5,9 @@ iterations; prints the jump each variant reaches.
     python benchmarks/ablation.py --solution runs/paper/excitations.csv [--iterations 20]
 
 Variants: the paper problem as it stands; Table III's F0 as printed (strength calibration
-undone, through spec strength factors 1 / muscles.CALIBRATION); no passive MTP stiffness;
-the former active force-length width 0.45.
+undone, through spec strength factors 1 / muscles.CALIBRATION); no passive MTP stiffness
+or damping; the former forefoot (100 N m/rad, chosen by a screen, docs/decisions/0018); the
+former active force-length width 0.45.
 """
 
 from __future__ import annotations
@@ -33,7 +34,10 @@ VARIANTS: dict[str, dict[str, Any]] = {
     "as solved": {},
     "Table III F0 (no calibration)": {
         "strength_scale": {k: round(1.0 / v, 6) for k, v in CALIBRATION.items()}},
-    "no MTP stiffness": {"mtp_stiffness_nm_per_rad": 0.0},
+    "no passive forefoot (MTP stiffness and damping 0)": {
+        "mtp_stiffness_nm_per_rad": 0.0, "mtp_damping_nms_per_rad": 0.0},
+    "former forefoot (100 N m/rad, no damping)": {
+        "mtp_stiffness_nm_per_rad": 100.0, "mtp_damping_nms_per_rad": 0.0},
     "force-length width 0.45": {"force_length_width": 0.45},
 }
 

@@ -39,11 +39,12 @@ class ModelOptions:
     curves: MuscleCurves = field(default_factory=MuscleCurves)
     damping: float = 1.0e-3  # N m s, eq. 5
     ligaments: bool = True
-    # passive extension stiffness of each MTP joint (toes), N m/rad about q = 0: the forefoot
-    # and shoe bending stiffness that Anderson's ligament curve lacks; not a range limit, so
+    # passive stiffness of each MTP joint (toes), N m/rad about q = 0, and its damping,
+    # N m s/rad (added to eq. 5's): Falisse, Afschrift & De Groote 2022 (PLoS ONE
+    # 17:e0256311), the forefoot that Anderson's ligament curve lacks; not a range limit, so
     # outside eq. 11 (docs/decisions/0018-forefoot.md)
-    mtp_stiffness: float = 100.0
-    mtp_damping: float = 0.0  # N m s/rad, added to eq. 5's damping at each MTP joint (0018)
+    mtp_stiffness: float = 25.0
+    mtp_damping: float = 2.0
     muscles: bool = True  # False: muscles transmit no force (their states still evolve)
     implicit_force: bool = True  # linearly implicit update of the stiff force state
     # backward Euler for the ground springs' velocity terms: dampers, friction limit, no-pull

@@ -18,7 +18,7 @@ from msk_model import JumpModel, ModelOptions, load_model
 from msk_model.ground import spring_sites
 from msk_model.posture import TABLE_IV, equilibrium, flat_sole_angles
 
-MTP_STIFFNESS = [0.0, 200.0]  # N m/rad: the paper's model, and a shod forefoot
+MTP_STIFFNESS = sorted({0.0, ModelOptions().mtp_stiffness, 200.0})  # N m/rad: the paper's, ours (0018), stiff
 
 
 @pytest.fixture(scope="module", params=MTP_STIFFNESS, ids=lambda k: f"mtp{k:g}")

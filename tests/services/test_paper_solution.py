@@ -1,0 +1,60 @@
+"""The committed optimum of the paper's problem (examples/paper-solution.csv, docs/results.md):
+its replay reproduces the solve's metrics, and those fall inside the paper's and the
+subjects' ranges (Table V, Results)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from msk_model.io import read_excitations
+from msk_model.simulate import simulate
+from msk_services.outputs import jump_metrics
+from msk_services.problem import JumpProblem
+from msk_services.spec import load_spec
+
+ROOT = Path(__file__).resolve().parents[2]
+EXAMPLES = ROOT / "examples"
+
+
+@pytest.fixture(scope="module")
+def replayed() -> dict[str, Any]:
+    problem = JumpProblem(load_spec(EXAMPLES / "paper-squat-jump.json"))
+    exc = read_excitations(EXAMPLES / "paper-solution.csv", problem.model)
+    # recorded every 5th step, as the solve's final trajectory (solve.finish)
+    traj = simulate(problem.model, exc, problem.equilibrium_state, t_end=0.6, record_every=5)
+    return jump_metrics(problem.model, traj, problem.standing_height)
+
+
+def test_the_replay_reproduces_the_solve(replayed: dict[str, Any]) -> None:
+    """The CSV holds the solved nodes to 1e-12; a model change that moves the committed
+    optimum must come with a new solve (the file says which)."""
+    solved = json.loads((EXAMPLES / "paper-solution-metrics.json").read_text())["metrics"]
+    for key, value in solved.items():
+        if isinstance(value, bool):
+            assert replayed[key] is value, key
+        else:
+            assert replayed[key] == pytest.approx(value, rel=1e-6, abs=1e-6), key
+
+
+@pytest.mark.parametrize(("key", "lo", "hi"), [
+    ("jump_height_m", 0.369 - 0.015, 0.369 + 0.015),  # the paper's model, 36.9 cm
+    ("peak_vgrf_n", 1500.0, 2100.0),  # subjects (Results)
+    ("peak_foreaft_n", 120.0, 270.0),  # subjects
+    ("liftoff_vcom_mps", 2.0, 2.5),  # subjects, Table V
+    ("peak_acom_mps2", 15.0, 19.0),  # subjects, Table V
+    ("back_extension_deg", 10.0, 30.0),  # subjects (Figure 12)
+    ("knee_angle_r_liftoff_deg", -5.0, 5.0),  # "over-extended ... before leaving the ground"
+])
+def test_the_optimum_is_inside_the_papers_ranges(replayed: dict[str, Any], key: str,
+                                                 lo: float, hi: float) -> None:
+    assert lo <= replayed[key] <= hi, (key, replayed[key])
+
+
+def test_the_optimum_does_not_land_again(replayed: dict[str, Any]) -> None:
+    assert replayed["relanded"] is False
+    assert np.isfinite(replayed["liftoff_time_s"])
