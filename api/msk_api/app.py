@@ -28,6 +28,7 @@ from sse_starlette.sse import EventSourceResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from msk_api.events import EventHub, job_events
+from msk_api.model_export import router as model_export_router
 from msk_api.runner import EmbeddedRunner
 from msk_api.schemas import (
     ExampleList,
@@ -263,6 +264,8 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     def model_info() -> ModelInfo:
         return ModelInfo(muscles=list(ACTUATORS), coordinates=coordinate_names(),
                          defaults=ProblemSpec())
+
+    app.include_router(model_export_router)
 
     @app.get("/examples", response_model=ExampleList, tags=["service"])
     def example_specs() -> ExampleList:

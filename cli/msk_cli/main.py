@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from msk_cli.export_cmd import add_export_parser
+
 
 def _emit(obj: dict[str, Any], as_json: bool) -> None:
     if as_json:
@@ -385,6 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="directory for strength.png (model, gait2392, young men) and "
                          "strength.json")
     st.set_defaults(func=cmd_model_strength)
+    add_export_parser(model)
 
     sim = sub.add_parser("simulate", help="one forward simulation from the squat")
     sim.add_argument("--excitations", required=True, help="CSV: time + 27 or 54 muscles")

@@ -10,10 +10,11 @@ from msk_model.skeleton import Vec3, mirror_axis, mirror_point
 
 
 def fmt(v: float | Sequence[float]) -> str:
-    """Numbers as XML text: 10 significant digits, space separated."""
+    """Numbers as XML text, space separated, each the shortest text that reads back as
+    the same double."""
     if isinstance(v, int | float):
-        return f"{float(v):.10g}"
-    return " ".join(f"{float(x):.10g}" for x in v)
+        return repr(float(v))
+    return " ".join(repr(float(x)) for x in v)
 
 
 def vec(v: Sequence[float]) -> Vec3:
