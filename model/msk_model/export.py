@@ -1,8 +1,8 @@
 """Export the model for the field's own tools: an OpenSim 4 model or a standalone MJCF.
 
 ``export_model(model, "osim")`` and ``export_model(model, "mjcf")`` return the file's text;
-both start from the static initial squat (OpenSim's default coordinate values, MuJoCo's
-keyframe ``squat``). docs/decisions/0027-model-export.md says what each one matches.
+both start from the static initial squat (OpenSim's default coordinate values and muscle
+activations, MuJoCo's keyframe ``squat``). docs/decisions/0027-model-export.md says what each one matches.
 """
 
 from __future__ import annotations
@@ -41,5 +41,5 @@ def export_model(model: JumpModel, fmt: ExportFormat | str) -> str:
     fmt = export_format(str(fmt))
     eq = equilibrium(model)
     if fmt is ExportFormat.OSIM:
-        return osim_xml(model, default_qpos=eq.qpos)
+        return osim_xml(model, default_qpos=eq.qpos, default_activations=eq.activations)
     return mjcf_xml(model, squat_qpos=eq.qpos, squat_activations=eq.activations)

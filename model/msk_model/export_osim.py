@@ -278,9 +278,11 @@ semi-implicit integrator with implicit muscle-force and ground-spring updates.
 
 
 def osim_xml(model: JumpModel, *, default_qpos: np.ndarray | None = None,
+             default_activations: np.ndarray | None = None,
              paths: Mapping[str, Any] | None = None) -> str:
     """The OpenSim 4 model document of ``model`` (its options and slack adjustments);
-    ``default_qpos`` (23,) sets the coordinates' default values (m, rad)."""
+    ``default_qpos`` (23,) sets the coordinates' default values (m, rad) and
+    ``default_activations`` (54,) the muscles' (default: the least activation)."""
     paths = paths if paths is not None else default_paths()
     q = np.zeros(23) if default_qpos is None else np.asarray(default_qpos, dtype=float)
     defaults = dict(zip(model.coordinates, (float(v) for v in q), strict=True))
@@ -302,7 +304,7 @@ def osim_xml(model: JumpModel, *, default_qpos: np.ndarray | None = None,
         _body(bset, seg, side, paths)
         _joint(jset, seg, side, defaults)
     add_forces(ET.SubElement(ET.SubElement(root, "ForceSet", name="forceset"), "objects"),
-               model, paths)
+               model, paths, default_activations)
     ET.indent(doc, space="\t")
     return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(doc, encoding="unicode")
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 import xml.etree.ElementTree as ET
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from msk_model import ligaments
@@ -51,10 +51,11 @@ def _path(muscle: ET.Element, name: str, side: str, mus: Mapping[str, Any]) -> N
         text(pw, "range", f"{first + 1} {first + 2}")
 
 
-def _muscles(forces: ET.Element, model: JumpModel, paths: Mapping[str, Any]) -> None:
+def _muscles(forces: ET.Element, model: JumpModel, paths: Mapping[str, Any],
+             activations: Sequence[float] | None) -> None:
     c = model.options.curves
     params = muscle_parameters(model)
-    for name in model.muscle_names:
+    for k, name in enumerate(model.muscle_names):
         base, side = name[:-2], name[-1]
         p = params[name]
         m = ET.SubElement(forces, "Thelen2003Muscle", name=name)
@@ -67,7 +68,8 @@ def _muscles(forces: ET.Element, model: JumpModel, paths: Mapping[str, Any]) -> 
         text(m, "tendon_slack_length", p["lst"])
         text(m, "pennation_angle_at_optimal", p["pennation"])
         text(m, "max_contraction_velocity", p["vmax"] / p["l0"])
-        text(m, "default_activation", p["a_min"])
+        text(m, "default_activation",
+             p["a_min"] if activations is None else float(activations[k]))
         text(m, "default_fiber_length", p["l0"])
         text(m, "FmaxTendonStrain", p["strain"])
         text(m, "FmaxMuscleStrain", c.fpe_e0)
@@ -133,8 +135,10 @@ def _ground(forces: ET.Element, model: JumpModel) -> None:
             text(st, "location", side_point(pos, side))
 
 
-def add_forces(forces: ET.Element, model: JumpModel, paths: Mapping[str, Any]) -> None:
-    """Append every force of the OpenSim export to a ForceSet's ``objects``."""
-    _muscles(forces, model, paths)
+def add_forces(forces: ET.Element, model: JumpModel, paths: Mapping[str, Any],
+               activations: Sequence[float] | None = None) -> None:
+    """Append every force of the OpenSim export to a ForceSet's ``objects``; the muscles
+    start at ``activations`` (54,) if given."""
+    _muscles(forces, model, paths, activations)
     _joint_torques(forces, model)
     _ground(forces, model)

@@ -72,11 +72,25 @@ def test_mass_bodies_and_names(model: JumpModel, loaded: Any) -> None:
     assert [ms.get(i).getName() for i in range(ms.getSize())] == model.muscle_names
 
 
-def test_default_pose_is_the_squat(model: JumpModel, loaded: Any) -> None:
+def test_default_state_is_the_squat(model: JumpModel, loaded: Any) -> None:
+    """Default coordinates and activations are the static squat's; there the ten
+    ExponentialContactForces carry the body's weight, as the core's springs do."""
     om, _ = loaded
+    s = om.initializeState()  # the defaults, whatever other tests set
+    eq = equilibrium(model)
     cs = om.getCoordinateSet()
     q = [cs.get(n).getDefaultValue() for n in model.coordinates]
-    np.testing.assert_allclose(q, equilibrium(model).qpos, atol=1e-9)
+    np.testing.assert_allclose(q, eq.qpos, atol=1e-12)
+    ms = om.getMuscles()
+    a = [osim.Thelen2003Muscle.safeDownCast(ms.get(n)).getDefaultActivation()
+         for n in model.muscle_names]
+    np.testing.assert_allclose(a, eq.activations, atol=1e-12)
+    om.realizeDynamics(s)
+    fy = sum(osim.ExponentialContactForce.safeDownCast(om.getForceSet().get(
+        f"spring_{n}_{side}")).getNormalForce(s, True).get(1)
+        for side in "rl" for n in ("heel_med", "heel_lat", "met1", "met5", "toe"))
+    weight = model.mass * -model.mj.opt.gravity[1]
+    assert fy == pytest.approx(weight, rel=1e-4)
 
 
 def test_muscle_parameters_are_table_iii_calibrated(model: JumpModel, loaded: Any) -> None:
