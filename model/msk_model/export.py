@@ -2,7 +2,8 @@
 
 ``export_model(model, "osim")`` and ``export_model(model, "mjcf")`` return the file's text;
 both start from the static initial squat (OpenSim's default coordinate values and muscle
-activations, MuJoCo's keyframe ``squat``). docs/decisions/0027-model-export.md says what each one matches.
+activations, MuJoCo's keyframe ``squat``). docs/decisions/0027-model-export.md says what
+each one matches.
 """
 
 from __future__ import annotations
