@@ -304,7 +304,8 @@ def osim_xml(model: JumpModel, *, default_qpos: np.ndarray | None = None,
         _body(bset, seg, side, paths)
         _joint(jset, seg, side, defaults)
     add_forces(ET.SubElement(ET.SubElement(root, "ForceSet", name="forceset"), "objects"),
-               model, paths, default_activations)
+               model, paths,
+               None if default_activations is None else [float(a) for a in default_activations])
     ET.indent(doc, space="\t")
     return '<?xml version="1.0" encoding="UTF-8" ?>\n' + ET.tostring(doc, encoding="unicode")
 
