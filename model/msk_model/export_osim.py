@@ -270,8 +270,9 @@ Approximated (OpenSim has no component with the same equations; docs/decisions/0
   Hunt-Crossley damping (normal_viscosity chosen to give eq. 1's 1000 N s/m at the static
   load of one spring) and Simbody's blended static/kinetic friction spring instead of the
   paper's sliding anchor; no spring pulls in either;
-- wrap cylinders use quadrant +x (towards MuJoCo's side site) and a length that holds every
-  tangent point; OpenSim's spiral wrap approximates MuJoCo's exact geodesic.
+- wrap cylinders use quadrant +x (towards MuJoCo's side site, turned for two of them) and a
+  length that holds every tangent point; OpenSim's spiral wrap approximates MuJoCo's exact
+  geodesic, which moves computeMomentArm by up to 0.6 mm over the jump (docs/decisions/0028).
 Not represented: the initial-squat solver, the eq. 11 penalty and the jump score, the
 semi-implicit integrator with implicit muscle-force and ground-spring updates.
 """
