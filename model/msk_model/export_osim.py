@@ -21,10 +21,10 @@ docs/decisions/0027-model-export.md and the comment at the top of the file):
   exponential exactly but Hunt-Crossley damping (scaled by the elastic force) instead of
   eq. 1's gated linear damping, and a blended static/kinetic friction spring instead of the
   paper's anchor that slides to the friction limit within one step;
-- wrap cylinders: OpenSim wraps on one half (quadrant ``+x``, towards the MuJoCo side site)
-  where MuJoCo uses the side site's homotopy rule; both give the same paths over the
-  jumping range (tests/model/test_export_osim.py), OpenSim's helix is a close approximation
-  of MuJoCo's exact geodesic.
+- wrap cylinders: OpenSim wraps on one half (quadrant ``+x``, towards the MuJoCo side site,
+  turned for GMAXM and ILPSO) where MuJoCo uses the side site's homotopy rule. Over the jump
+  both wrap alike and lengths agree to 0.01 mm; OpenSim's approximate tangent points move
+  its ``computeMomentArm`` by up to 0.6 mm (docs/decisions/0028).
 """
 
 from __future__ import annotations
