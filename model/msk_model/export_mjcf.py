@@ -27,6 +27,9 @@ from msk_model.xmlutil import fmt
 MUSCLE_RANGE = (0.75, 1.05)
 MUSCLE_LMIN, MUSCLE_LMAX = 0.5, 1.6
 CONTACT_RADIUS = 0.002  # m, the spheres standing in for the ground springs
+# stiffer than MuJoCo's default (0.02 s) so the feet sink by millimetres, not centimetres,
+# and still 10 time steps of 0.2 ms
+CONTACT_SOLREF = (0.002, 1.0)
 
 CORE_NOTE = """
 Anderson & Pandy (1999) 3D jumping model, exported by msk-opt (msk model export --format mjcf).
@@ -45,7 +48,7 @@ in for it here:
 - ground: five exponential spring-dampers per foot at the spring_* sites (eqs. 1-3), with
   friction-limited sliding anchors and no pulling, solved implicitly each step. Here:
   contact is enabled for small spheres at those sites touching the floor plane (MuJoCo's
-  soft contact, friction 0.7); the simulated model disables contact.
+  soft contact, friction 0.7, time constant 2 ms); the simulated model disables contact.
 - ligaments: the passive torques of eq. 4 on the 17 joint coordinates. Not represented.
 - integration: semi-implicit Euler (this timestep) with a linearly implicit muscle-force
   update and implicit ground springs; lift-off detection and the jump score (eq. 10-11).
@@ -78,7 +81,8 @@ def _contact_spheres(root: ET.Element) -> None:
                 ET.SubElement(body, "geom", name=f"contact_{site.get('name')}",
                               type="sphere", size=fmt(CONTACT_RADIUS), pos=site.get("pos", ""),
                               mass="0", contype="1", conaffinity="0", condim="3",
-                              friction="0.7 0.005 0.0001", group="3", rgba="1 0.3 0.1 0.5")
+                              friction="0.7 0.005 0.0001", solref=fmt(CONTACT_SOLREF),
+                              group="3", rgba="1 0.3 0.1 0.5")
     floor = root.find("worldbody/geom[@name='floor']")
     if floor is not None:
         floor.set("contype", "0")

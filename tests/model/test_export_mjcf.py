@@ -88,15 +88,27 @@ def test_keyframes_stand_and_squat(model: JumpModel, exported: mujoco.MjModel) -
 
 
 def test_mujoco_alone_simulates_it(exported: mujoco.MjModel) -> None:
-    """0.2 s from the squat, excitations held: finite, feet on the floor (not through)."""
+    """From the squat with its activations held, 0.2 s stay finite (MuJoCo's muscles are not
+    the core's, so the motion itself is not the model's)."""
     d = mujoco.MjData(exported)
     mujoco.mj_resetDataKeyframe(exported, d, exported.key("squat").id)
     for _ in range(1000):
         mujoco.mj_step(exported, d)
+    assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))
+
+
+def test_the_feet_stand_on_the_floor(model: JumpModel, exported: mujoco.MjModel) -> None:
+    """From standing (qpos0) with no muscle force the body sinks onto its feet for 0.5 s;
+    the contact spheres keep every spring site above the floor (MuJoCo's soft contact lets
+    them in by millimetres)."""
+    d = mujoco.MjData(exported)
+    lowest = np.inf
+    for _ in range(2500):
+        mujoco.mj_step(exported, d)
+        lowest = min(lowest, float(np.min(d.site_xpos[model.spring_sites][:, 1])))
     assert np.all(np.isfinite(d.qpos)) and d.ncon > 0
-    sites = [mujoco.mj_name2id(exported, mujoco.mjtObj.mjOBJ_SITE, f"spring_heel_med_{s}")
-             for s in "rl"]
-    assert np.min(d.site_xpos[sites][:, 1]) > -0.01
+    assert d.qpos[1] < exported.qpos0[1] - 0.05  # it fell: no muscles, no ligaments
+    assert lowest > -0.003
 
 
 def test_the_file_says_what_the_core_adds(xml: str) -> None:
