@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 
 def _emit(obj: dict[str, Any], as_json: bool) -> None:
     if as_json:
@@ -37,6 +35,7 @@ def cmd_model_info(args: argparse.Namespace) -> int:
 
 
 def cmd_model_equilibrium(args: argparse.Namespace) -> int:
+    from msk_model.kinematics import com_height
     from msk_model.posture import TABLE_IV, equilibrium, standing_com_height
 
     model = _model(args)
@@ -54,7 +53,7 @@ def cmd_model_equilibrium(args: argparse.Namespace) -> int:
         "pose_cost_eq12": eq.pose_cost,
         "table_iv": {c: TABLE_IV[c[:-2] if c[-2:] in ("_r", "_l") else c]
                      for c in model.coordinates},
-        "com_height_m": float(_com_height(model, eq.qpos)),
+        "com_height_m": com_height(model, eq.qpos),
         "standing_com_height_m": standing_com_height(model),
     }
     _emit(out, args.json)
@@ -88,17 +87,8 @@ def cmd_model_strength(args: argparse.Namespace) -> int:
     return 0
 
 
-def _com_height(model: Any, qpos: np.ndarray) -> float:
-    import mujoco
-
-    d = mujoco.MjData(model.mj)
-    d.qpos[:] = qpos
-    mujoco.mj_kinematics(model.mj, d)
-    mujoco.mj_comPos(model.mj, d)
-    return float(d.subtree_com[1][1])
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from msk_model import objective
     from msk_model.io import read_excitations, write_trajectory_csv
     from msk_model.posture import equilibrium, standing_com_height
     from msk_model.simulate import timed
@@ -114,11 +104,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "status": res.status.value,
         "message": res.message,
         "liftoff_time_s": res.liftoff_time,
-        "jump_height_m": res.score_height() - standing_com_height(model),
+        "jump_height_m": objective.jump_height(res, standing_com_height(model)),
         "score_com_height_m": res.score_height(),
-        "penalty_eq11": 0.001 * res.penalty_integral,
-        "objective_m": res.score_height() - standing_com_height(model)
-        - 0.001 * res.penalty_integral,
+        "penalty_eq11": objective.ligament_penalty(res),
+        "objective_m": objective.objective(res, standing_com_height(model)),
         "peak_vgrf_n": res.peak_vgrf,
         "clear_time_s": res.clear_time,
         "relanded": res.relanded,

@@ -1,4 +1,5 @@
-"""Ligament (passive joint) torques of eq. 4 on the 17 joint coordinates q7..q23.
+"""Passive joint torques: ligaments (eq. 4) on the 17 joint coordinates q7..q23, and the
+joint damping of eq. 5.
 
 T(q) = K1 exp(K2 (q - theta2)) + K3 exp(K4 (q - theta1)), q in radians, T in N m.
 Coefficients: Anderson (1999) dissertation, as tabulated for gait2392's
@@ -15,6 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from msk_model.options import ModelOptions
 from msk_model.skeleton import SIDES
 
 
@@ -64,3 +66,11 @@ def curve_for(coordinate: str) -> LigamentCurve:
     """The eq. 4 curve for a coordinate name (side suffix optional)."""
     base = coordinate[:-2] if coordinate[-2:] in ("_r", "_l") else coordinate
     return CURVES[base]
+
+
+def joint_damping(options: ModelOptions, coordinate: str) -> float:
+    """Eq. 5's eta (N m s/rad) at a joint coordinate: T_damp = -eta qdot, with the MTP
+    joints' extra damping (docs/decisions/0018-forefoot.md). MuJoCo applies it as joint
+    damping, implicitly in its Euler step; the pelvis dofs have none."""
+    base = coordinate[:-2] if coordinate[-2:] in ("_r", "_l") else coordinate
+    return options.damping + (options.mtp_damping if base == "mtp_angle" else 0.0)

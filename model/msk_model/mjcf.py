@@ -15,7 +15,7 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
-from msk_model import ligaments, muscles
+from msk_model import layout, ligaments, muscles
 from msk_model.ground import spring_sites
 from msk_model.options import ModelOptions
 from msk_model.skeleton import (
@@ -28,13 +28,11 @@ from msk_model.skeleton import (
     mirror_point,
 )
 
-MSK_MAGIC = 7357.0
-MSK_VERSION = 1
-NUSERDATA = 20 + 30 + 17 + 1 + 1 + 1 + 1  # must equal MSK_NUSERDATA in csrc/msk_core.h
+NUSERDATA = layout.NUSERDATA
 # userdata flag (MSK_U_STATE_FORCES): 1 makes the core give the ground forces of the state
 # itself (continuous-time equations of motion) instead of those the implicit step applies
-U_STATE_FORCES = NUSERDATA - 1
-MAX_SPRINGS = 10
+U_STATE_FORCES = layout.USERDATA["state_forces"]
+MAX_SPRINGS = layout.MAX_SPRINGS
 GROUND_ACTUATOR = "ground_anchors"
 
 
@@ -120,8 +118,7 @@ def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: Mo
         attrs = {"name": jname, "type": c.kind, "pos": _fmt(jpos),
                  "axis": _fmt(_side_axis(c.axis, side)), "limited": "false"}
         if seg.inboard is not None:
-            extra = options.mtp_damping if c.name == "mtp_angle" else 0.0
-            attrs["damping"] = f"{options.damping + extra:.6g}"
+            attrs["damping"] = f"{ligaments.joint_damping(options, c.name):.6g}"
         if c.name == "mtp_angle" and options.mtp_stiffness > 0.0:
             attrs["stiffness"] = f"{options.mtp_stiffness:.6g}"
             attrs["springref"] = "0"
@@ -184,15 +181,27 @@ def _tendons(root: ET.Element, paths: dict[str, Any]) -> None:
 
 def _core_numeric(options: ModelOptions, nmuscle: int, site_ids: list[int],
                   lig_dofs: list[tuple[int, ligaments.LigamentCurve]]) -> list[float]:
+    """The ``msk_core`` numeric: the sections of ``layout.NUMERIC_SECTIONS`` in order,
+    then one ``layout.LIGAMENT_ROW`` per ligament."""
     g = options.ground
     c = options.curves
-    data = [MSK_MAGIC, MSK_VERSION, nmuscle, 0, nmuscle, len(site_ids), len(lig_dofs)]
-    data += [g.a, g.b, g.y0, g.cy, g.g0, g.ga, g.gb, g.kh, g.ch, g.mu]
-    data += [c.fl_width, c.fpe_k, c.fpe_e0, c.fv_a, c.fv_eccentric, c.fv_c]
-    data += [options.exp_clamp, options.liftoff_force,
-             1.0 if options.implicit_ground_damping else 0.0, options.clear_force,
-             1.0 if options.ground_can_pull else 0.0]
-    data += [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids))
+    sections: dict[str, list[float]] = {
+        "magic": [layout.MAGIC], "version": [layout.VERSION], "nmuscle": [nmuscle],
+        "muscle0": [0], "groundact": [nmuscle], "nspring": [len(site_ids)],
+        "nlig": [len(lig_dofs)],
+        "ground": [g.a, g.b, g.y0, g.cy, g.g0, g.ga, g.gb, g.kh, g.ch, g.mu],
+        "curves": [c.fl_width, c.fpe_k, c.fpe_e0, c.fv_a, c.fv_eccentric, c.fv_c],
+        "exp_clamp": [options.exp_clamp], "liftoff_fy": [options.liftoff_force],
+        "implicit_ground": [1.0 if options.implicit_ground_damping else 0.0],
+        "clear_fy": [options.clear_force],
+        "ground_pull": [1.0 if options.ground_can_pull else 0.0],
+        "sites": [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids)),
+    }
+    data: list[float] = []
+    for name, size in layout.NUMERIC_SECTIONS:
+        if len(sections[name]) != size:
+            raise ValueError(f"msk_core numeric: section {name} needs {size} values")
+        data += sections[name]
     for dof, cur in lig_dofs:
         data += [float(dof), cur.k1, cur.k2, cur.k3, cur.k4, cur.theta1, cur.theta2]
     return data
@@ -234,9 +243,11 @@ def build_mjcf(options: ModelOptions | None = None, *, paths: dict[str, Any] | N
             continue
         f0 = p.f0 * options.strength_scale.get(base, 1.0) * (
             muscles.CALIBRATION.get(base, 1.0) if options.calibrated_strength else 1.0)
-        dynprm = [f0, p.l0, p.lst, math.radians(p.pennation_deg), options.vmax_per_l0 * p.l0,
-                  options.tau_rise, options.tau_fall, options.tendon_strain_at_f0, options.a_min,
-                  1.0 if options.implicit_force else 0.0]
+        prm = {"f0": f0, "l0": p.l0, "lst": p.lst, "pennation": math.radians(p.pennation_deg),
+               "vmax": options.vmax_per_l0 * p.l0, "tau_rise": options.tau_rise,
+               "tau_fall": options.tau_fall, "tendon_strain": options.tendon_strain_at_f0,
+               "a_min": options.a_min, "implicit": 1.0 if options.implicit_force else 0.0}
+        dynprm = [prm[k] for k in layout.DYNPRM]
         ET.SubElement(act, "general", name=name, tendon=name, dyntype="user", actdim="2",
                       gaintype="fixed", gainprm="-1" if options.muscles else "0",
                       biastype="none", ctrlrange="0 1", dynprm=_fmt(dynprm))
@@ -274,7 +285,7 @@ def finalize_numeric(xml: str, site_ids: list[int], options: ModelOptions,
         if act is None:
             raise ValueError(f"no muscle actuator {name!r}")
         prm = [float(x) for x in act.get("dynprm", "").split()]
-        prm[2] = lst
+        prm[layout.DYNPRM_INDEX["lst"]] = lst
         act.set("dynprm", _fmt(prm))
     num = root.find("custom/numeric[@name='msk_core']")
     if num is None:

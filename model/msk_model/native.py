@@ -1,8 +1,10 @@
-"""Build and load the compiled core (``csrc/msk_core.c``) with ctypes.
+"""Build and load the compiled core (``csrc/*.c``) with ctypes.
 
-The C file is compiled once per (source, MuJoCo version) against the headers
+The C files are compiled once per (source, MuJoCo version) against the headers
 and shared library that the ``mujoco`` wheel ships, and cached. Nothing here
-runs per integration step: Python calls into C once per simulation batch.
+runs per integration step: Python calls into C once per simulation batch. On
+load the library's layout table is checked against ``layout.py`` and the ctypes
+mirrors below (``NativeLayoutError`` on any difference).
 """
 
 from __future__ import annotations
@@ -19,11 +21,17 @@ from pathlib import Path
 
 import mujoco
 
+from msk_model import layout
+
 CSRC = Path(__file__).parent / "csrc"
 
 
 class NativeBuildError(RuntimeError):
     """The C core could not be compiled on this machine."""
+
+
+class NativeLayoutError(NativeBuildError):
+    """The compiled core and the Python side disagree on where a value lives."""
 
 
 class MskOptions(ctypes.Structure):
@@ -118,7 +126,7 @@ def build(force: bool = False) -> Path:
         "-std=c11",
         "-D_GNU_SOURCE",
         f"-I{_mujoco_dir() / 'include'}",
-        str(CSRC / "msk_core.c"),
+        *(str(f) for f in sorted(CSRC.glob("*.c"))),
         "-o",
         str(out) + ".tmp",
         str(lib),
@@ -145,6 +153,9 @@ def library() -> ctypes.CDLL:
         "msk_is_msk_model": (ip, [vp]),
         "msk_state_size": (ip, [vp]),
         "msk_record_size": (ip, [vp]),
+        "msk_layout_size": (ip, []),
+        "msk_layout_name": (ctypes.c_char_p, [ip]),
+        "msk_layout_value": (ctypes.c_long, [ip]),
         "msk_fl": (d, [vp, d]),
         "msk_fpe": (d, [vp, d]),
         "msk_fv": (d, [vp, d]),
@@ -168,8 +179,37 @@ def library() -> ctypes.CDLL:
         fn = getattr(lib, name)
         fn.restype = res
         fn.argtypes = args
+    check_layout(lib)
     lib.msk_install()
     return lib
+
+
+def exported_layout(lib: ctypes.CDLL) -> dict[str, int]:
+    """The library's layout table: name -> index, offset or size."""
+    n = int(lib.msk_layout_size())
+    return {lib.msk_layout_name(i).decode(): int(lib.msk_layout_value(i)) for i in range(n)}
+
+
+def expected_layout() -> dict[str, int]:
+    """The layout the Python side uses: ``layout.expected()`` and the ctypes mirrors."""
+    out = layout.expected()
+    for prefix, struct in (("result", MskResult), ("options", MskOptions)):
+        out[f"{prefix}.size"] = ctypes.sizeof(struct)
+        for field_name, *_ in struct._fields_:
+            out[f"{prefix}.{field_name}"] = int(getattr(struct, field_name).offset)
+    return out
+
+
+def check_layout(lib: ctypes.CDLL) -> None:
+    """Raise ``NativeLayoutError`` naming every entry on which ``lib`` and the Python
+    side (``expected_layout``) differ, or that only one of them has."""
+    c, py = exported_layout(lib), expected_layout()
+    bad = [f"{k}: C {c.get(k, 'missing')}, Python {py.get(k, 'missing')}"
+           for k in sorted(set(c) | set(py)) if c.get(k) != py.get(k)]
+    if bad:
+        raise NativeLayoutError(
+            "the compiled core (csrc/msk_core.h) and msk_model/layout.py or the ctypes "
+            "mirrors in native.py disagree: " + "; ".join(bad))
 
 
 def address(obj: mujoco.MjModel | mujoco.MjData) -> int:

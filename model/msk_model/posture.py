@@ -25,7 +25,8 @@ import mujoco
 import numpy as np
 from scipy.optimize import minimize
 
-from msk_model import native
+from msk_model import kinematics, native
+from msk_model.layout import DYNPRM_INDEX
 from msk_model.mjcf import U_STATE_FORCES
 from msk_model.model import JumpModel
 
@@ -204,8 +205,8 @@ def _muscle_forces(model: JumpModel, q: np.ndarray, torques: np.ndarray
     mujoco.mj_forward(model.mj, d)
     nm = model.nmuscle
     lmt = np.array(d.actuator_length[:nm])
-    f0 = np.array([model.mj.actuator_dynprm[i, 0] for i in range(nm)])
-    amin = float(model.mj.actuator_dynprm[0, 8])
+    f0 = np.array([model.mj.actuator_dynprm[i, DYNPRM_INDEX["f0"]] for i in range(nm)])
+    amin = float(model.mj.actuator_dynprm[0, DYNPRM_INDEX["a_min"]])
     lo = np.array([lib.msk_isometric_force(mjp, i, amin, lmt[i]) for i in range(nm)])
     hi = np.array([lib.msk_isometric_force(mjp, i, 1.0, lmt[i]) for i in range(nm)])
     # generalized force of a muscle with tension F: -F * dL/dq
@@ -281,6 +282,7 @@ def equilibrium_state(model: JumpModel) -> np.ndarray:
 def _standing_cached(model: JumpModel) -> float:
     d = _static_data(model)
     lo, hi = 0.8, 1.2
+    q = np.zeros(model.mj.nq)
     for _ in range(80):
         mid = 0.5 * (lo + hi)
         q = np.zeros(model.mj.nq)
@@ -290,9 +292,7 @@ def _standing_cached(model: JumpModel) -> float:
             lo = mid
         else:
             hi = mid
-    mujoco.mj_kinematics(model.mj, d)
-    mujoco.mj_comPos(model.mj, d)
-    return float(d.subtree_com[1][1])
+    return kinematics.com_height(model, q)
 
 
 def standing_com_height(model: JumpModel) -> float:

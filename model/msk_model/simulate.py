@@ -18,10 +18,10 @@ import mujoco
 import numpy as np
 
 from msk_model import native
+from msk_model.layout import SAVE_EXTRA
 from msk_model.model import JumpModel, ModelError
 
 G = 9.81
-SAVE_EXTRA = 3  # MSK_SAVE_EXTRA in csrc/msk_core.h
 
 
 class SimStatus(StrEnum):
@@ -99,16 +99,10 @@ class SimResult:
     # ground force so far, then the integration state at that time
     saved_states: np.ndarray | None = None
 
-    def ballistic_height(self) -> float:
-        """Eq. 10 at the scoring instant: the height the centre of mass would reach
-        in free flight from there."""
-        vy = max(self.com_vy, 0.0)
-        return self.com_y + vy * vy / (2.0 * G)
-
     def score_height(self) -> float:
         """The jump's score (docs/decisions/0021-objective.md): eq. 10 counting ground
         force only while the feet are still leaving the ground, so that renewed contact
-        cannot raise it. Equals ``ballistic_height() - discounted``."""
+        cannot raise it; ``objective.ballistic_height(com_y, com_vy) - discounted``."""
         return self.height
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from msk_model import JumpModel
+from msk_model import JumpModel, objective
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import BatchSimulator, Excitations, G, SimStatus, simulate
 
@@ -52,7 +52,7 @@ def test_renewed_contact_cannot_raise_the_score(model: JumpModel, jumps: dict) -
     traj = jumps["slam"]
     k = int(np.searchsorted(traj.time, slam.liftoff_time))
     at_liftoff = traj.com[k, 1] + max(traj.com_vel[k, 1], 0.0) ** 2 / (2 * G)
-    assert slam.score_height() <= slam.ballistic_height()
+    assert slam.score_height() <= objective.ballistic_height(slam.com_y, slam.com_vy)
     assert slam.score_height() == pytest.approx(at_liftoff, abs=5e-4)
     assert slam.score_height() == pytest.approx(plain.score_height(), abs=1e-5)
     # the recorded flight did take the strike's impulse: the COM rose faster after it
@@ -82,3 +82,15 @@ def test_the_optimizer_batches_score_the_same_bits(model: JumpModel, jumps: dict
         assert r.peak_vgrf == ref.peak_vgrf
         assert not r.relanded  # the batch stopped before the strike
         assert r.t_final < jumps[key].result.t_final
+
+
+def test_the_objective_is_eq_10_less_eq_11(model: JumpModel, jumps: dict) -> None:
+    """Jump height above standing, less w times the ligament integral; w is the paper's."""
+    r = jumps["slam"].result
+    standing = standing_com_height(model)
+    assert objective.PENALTY_WEIGHT == 0.001
+    assert objective.jump_height(r, standing) == r.height - standing
+    assert objective.ligament_penalty(r, 0.5) == 0.5 * r.penalty_integral
+    assert objective.objective(r, standing) == (r.height - standing) - 0.001 * r.penalty_integral
+    assert objective.ballistic_height(1.0, -2.0) == 1.0
+    assert objective.ballistic_height(1.0, G) == pytest.approx(1.0 + G / 2)

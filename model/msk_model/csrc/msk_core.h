@@ -1,9 +1,14 @@
 /* msk_core: the compiled right-hand side and simulation driver of the
- * Anderson & Pandy (1999) jumping model, run by MuJoCo.
+ * Anderson & Pandy (1999) jumping model, run by MuJoCo (one file per part of the model:
+ * msk_internal.h lists them).
  *
  * Every parameter lives in the mjModel (numeric "msk_core", actuator dynprm,
  * site ids) and every per-simulation value in mjData (act, userdata), so the
  * callbacks hold no state and are safe on many threads at once.
+ *
+ * The layouts below have a Python twin in msk_model/layout.py (and ctypes mirrors of
+ * msk_options / msk_result in native.py); msk_layout_* exports them by name and the
+ * Python side refuses a library whose layout differs from its own.
  */
 #ifndef MSK_CORE_H
 #define MSK_CORE_H
@@ -76,13 +81,6 @@
  * no force after the feet clear can raise it, and it is continuous in the controls. */
 
 #define MSK_MAX_NV 64
-/* divergence by step-to-step oscillation: this many consecutive growing sign flips of a
- * velocity increment larger than MSK_CHATTER_DV (rad/s or m/s), or MSK_CHATTER_PERSIST
- * consecutive ones of any size: a bounded limit cycle (the explicit dampers at 4e-4 s run
- * 26), not a transient (at 6e-4 s a landing rings for up to 16, at 2e-4 s for 1; 0020) */
-#define MSK_CHATTER_STEPS 12
-#define MSK_CHATTER_PERSIST 20
-#define MSK_CHATTER_DV 0.5
 
 /* rollout status */
 #define MSK_ST_RUNNING 0
@@ -134,6 +132,12 @@ MSK_API void msk_uninstall(void);
 MSK_API int msk_is_msk_model(const mjModel* m);
 MSK_API int msk_state_size(const mjModel* m);
 MSK_API int msk_record_size(const mjModel* m);
+
+/* the layout table: entry i's name ("numeric.sites", "result.height", ...) and value (an
+ * index, offset or size); msk_layout_name gives NULL past the end */
+MSK_API int msk_layout_size(void);
+MSK_API const char* msk_layout_name(int i);
+MSK_API long msk_layout_value(int i);
 
 MSK_API mjtNum msk_act_dyn(const mjModel* m, const mjData* d, int id);
 MSK_API void msk_passive(const mjModel* m, mjData* d);

@@ -1,0 +1,91 @@
+"""Print the biggest product modules and functions (Python and the C core).
+
+    python tools/size_report.py [--top N] [ROOT]
+
+Lines of a module are its physical lines (``wc -l``). A Python function's length is
+``end_lineno - lineno + 1`` of its ``def`` (decorators excluded, nested functions counted
+both on their own and inside their parent). A C function is a line at column 0 that opens
+a brace after a parameter list, up to the ``}`` at column 0 that closes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import re
+from pathlib import Path
+
+PACKAGES = ("model", "services", "worker", "api", "web", "cli")
+_C_START = re.compile(r"^[A-Za-z_][\w \*]*?\b(\w+)\s*\(")
+
+
+def python_functions(path: Path) -> list[tuple[int, str]]:
+    """(length, qualified name) of every function in ``path``."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    out: list[tuple[int, str]] = []
+
+    def visit(node: ast.AST, prefix: str) -> None:
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef):
+                name = f"{prefix}{child.name}"
+                out.append((int(child.end_lineno or child.lineno) - child.lineno + 1, name))
+                visit(child, name + ".")
+            elif isinstance(child, ast.ClassDef):
+                visit(child, f"{prefix}{child.name}.")
+
+    visit(tree, "")
+    return out
+
+
+def c_functions(path: Path) -> list[tuple[int, str]]:
+    """(length, name) of every top-level C function definition in ``path``."""
+    lines = path.read_text().splitlines()
+    out: list[tuple[int, str]] = []
+    i = 0
+    while i < len(lines):
+        m = _C_START.match(lines[i])
+        if m is None or lines[i].startswith(("typedef", "#", "return")):
+            i += 1
+            continue
+        j = i
+        while j < len(lines) and "{" not in lines[j] and ";" not in lines[j]:
+            j += 1
+        if j == len(lines) or "{" not in lines[j]:
+            i = j + 1
+            continue
+        k = j
+        while k < len(lines) and not (lines[k].startswith("}") or (
+                k == j and lines[k].rstrip().endswith("}"))):
+            k += 1
+        out.append((k - i + 1, m.group(1)))
+        i = k + 1
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("root", nargs="?", default=Path(__file__).resolve().parents[1], type=Path)
+    ap.add_argument("--top", type=int, default=15)
+    args = ap.parse_args()
+    root: Path = args.root
+    files = sorted(p for pkg in PACKAGES for pattern in ("*.py", "*.c", "*.h")
+                   for p in (root / pkg).rglob(pattern) if "_build" not in p.parts)
+    modules = sorted(((len(p.read_text().splitlines()), p.relative_to(root)) for p in files),
+                     reverse=True)
+    funcs: list[tuple[int, str]] = []
+    for p in files:
+        rel = p.relative_to(root)
+        found = python_functions(p) if p.suffix == ".py" else (
+            c_functions(p) if p.suffix == ".c" else [])
+        funcs += [(n, f"{rel}:{name}") for n, name in found]
+    funcs.sort(reverse=True)
+    print(f"biggest modules (lines), of {len(files)}:")
+    for n, rel in modules[: args.top]:
+        print(f"  {n:5d}  {rel}")
+    print(f"biggest functions (lines), of {len(funcs)}:")
+    for n, name in funcs[: args.top]:
+        print(f"  {n:5d}  {name}")
+
+
+if __name__ == "__main__":
+    main()
