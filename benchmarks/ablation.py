@@ -23,6 +23,7 @@ import numpy as np
 from msk_model.io import read_excitations
 from msk_model.muscles import CALIBRATION
 from msk_services.evaluators import LocalEvaluator
+from msk_services.oracle import JumpOracle
 from msk_services.problem import JumpProblem
 from msk_services.solve import solve
 from msk_services.spec import InitialGuess, ProblemSpec, load_spec
@@ -61,7 +62,8 @@ def main() -> None:
         spec = warm_spec(base, model, x)
         t = time.perf_counter()
         with tempfile.TemporaryDirectory() as tmp:
-            result, oracle = solve(spec, evaluator, Path(tmp), max_iterations=args.iterations)
+            result = solve(spec, evaluator, Path(tmp), max_iterations=args.iterations)
+            oracle = JumpOracle(spec, evaluator)
             out = oracle.evaluate(result.x).outcome
             start = oracle.evaluate(np.clip(x, 0, 1)).outcome
         rows.append({"variant": name, "start_cm": 100 * start.jump_height_m,

@@ -160,11 +160,10 @@ def _worker_settings(args: argparse.Namespace, **overrides: Any) -> Any:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     import signal
-    import time
 
     from tqdm import tqdm
 
-    from msk_services.solve import finish, solve
+    from msk_services.solve import solve
     from msk_services.spec import load_spec
 
     spec = load_spec(Path(args.spec))
@@ -193,10 +192,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
         bar.refresh()
         return stop["requested"]
 
-    t0 = time.perf_counter()
     try:
-        result, oracle = solve(spec, evaluator, outdir, resume=args.resume,
-                               max_iterations=max_iter, on_progress=on_progress)
+        solution = solve(spec, evaluator, outdir, resume=args.resume,
+                         max_iterations=max_iter, on_progress=on_progress)
     except KeyboardInterrupt:
         bar.close()
         print(f"msk: interrupted; the last completed iteration is saved in {outdir}; "
@@ -206,12 +204,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGINT, previous)
         evaluator.close()
     bar.close()
-    summary = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0).summary
+    solution.write(outdir)
+    summary = solution.summary()
     if args.json:
         print(json.dumps(summary, default=float))
     else:
         _emit(summary, False)
-    return 0 if result.status.value in ("converged", "iteration_limit", "cancelled") else 4
+    return 0 if solution.status.value in ("converged", "iteration_limit", "cancelled") else 4
 
 
 def cmd_bench_iteration(args: argparse.Namespace) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -66,17 +67,24 @@ def trajectory_columns(model: JumpModel) -> list[str]:
     return cols
 
 
-def write_trajectory_csv(path: Path, model: JumpModel, tr: Trajectory) -> None:
-    """Write the trajectory: q1..q23 in metres and degrees, then named aliases,
-    per-foot ground forces (N), centre of mass (m, m/s), activations, forces."""
+def trajectory_csv_text(model: JumpModel, tr: Trajectory) -> str:
+    """The trajectory as CSV text, one ``\\n``-terminated line per row: q1..q23 in metres
+    and degrees, then named aliases, per-foot ground forces (N), centre of mass (m, m/s),
+    activations, forces (columns: :func:`trajectory_columns`)."""
     qp = model.to_paper_units(tr.q)
     table = np.column_stack([tr.time, qp, qp, tr.grf_right, tr.grf_left, tr.com, tr.com_vel,
                              tr.activation, tr.force])
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(trajectory_columns(model))
-        for row in table:
-            w.writerow([f"{x:.9g}" for x in row])
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(trajectory_columns(model))
+    for row in table:
+        w.writerow([f"{x:.9g}" for x in row])
+    return buf.getvalue()
+
+
+def write_trajectory_csv(path: Path, model: JumpModel, tr: Trajectory) -> None:
+    """Write :func:`trajectory_csv_text` with the CSV standard's line ends (CRLF)."""
+    Path(path).write_text(trajectory_csv_text(model, tr), newline="\r\n")
 
 
 def finite_or_none(value: Any) -> Any:

@@ -13,11 +13,9 @@ directory, bit for bit; a requeued (resumed) job continues from its saved state
 
 from __future__ import annotations
 
-import json
 import logging
 import signal
 import threading
-import time
 from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
@@ -25,9 +23,8 @@ from typing import Any
 
 from msk_services.evaluators import Evaluator
 from msk_services.jobs import Job, JobStatus, JobStore
-from msk_services.outputs import EXPORTS
 from msk_services.replay import build_replay, store_replay, text_array
-from msk_services.solve import Finished, Progress, finish, solve
+from msk_services.solve import JumpSolution, Progress, solve
 from msk_services.sqp import SQPState, Status
 
 log = logging.getLogger(__name__)
@@ -147,12 +144,12 @@ class Coordinator:
             except Exception:  # the next beat, or the iteration record, retries
                 log.warning("job %s: heartbeat failed", job_id, exc_info=True)
 
-    def _store_artifacts(self, job_id: str, done: Finished, outdir: Path) -> None:
-        for name in EXPORTS:
-            path = outdir / name
-            if path.exists():
-                self.store.put_artifact(job_id, f"export/{name}", text_array(path.read_text()))
-        arrays, meta = build_replay(done.model, done.trajectory, done.standing_com_height_m)
+    def _store_artifacts(self, job_id: str, solution: JumpSolution) -> None:
+        """The exports (``export/<file>``, UTF-8 text as uint8) and the replay."""
+        for name, text in solution.exports.items():
+            self.store.put_artifact(job_id, f"export/{name}", text_array(text))
+        arrays, meta = build_replay(solution.model, solution.trajectory,
+                                    solution.standing_com_height_m)
         store_replay(lambda n, a: self.store.put_artifact(job_id, n, a), arrays, meta)
 
     def _run(self, job: Job, *, resume: bool) -> None:
@@ -180,29 +177,25 @@ class Coordinator:
                 return True
             return self.stopping
 
-        t0 = time.perf_counter()
         try:
             spec = job.problem_spec()
-            result, oracle = solve(spec, self.evaluator, outdir, resume=resume,
-                                   on_progress=on_progress)
-            if result.status is Status.CANCELLED and not seen["cancelled"]:
+            solution = solve(spec, self.evaluator, outdir, resume=resume,
+                             on_progress=on_progress)
+            if solution.status is Status.CANCELLED and not seen["cancelled"]:
                 log.info("job %s: interrupted at iteration %d by shutdown; it resumes on "
-                         "restart", job.id, result.iterations)
+                         "restart", job.id, solution.iterations)
                 return
-            done = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0,
-                          write_report=self.write_report)
-            self._store_artifacts(job.id, done, outdir)
+            solution.write(outdir, report=self.write_report)
+            self._store_artifacts(job.id, solution)
         except Exception as exc:
             log.exception("job %s failed", job.id)
             self.store.finish(job.id, JobStatus.FAILED, f"{type(exc).__name__}: {exc}")
             return
-        status = JobStatus(result.status.value)
-        message = result.message
+        status = JobStatus(solution.status.value)
+        message = solution.message
         if status is JobStatus.CANCELLED:
-            message = f"cancelled at iteration {result.iterations} by request"
-        record = json.loads((outdir / "result.json").read_text())
-        record["run_dir"] = str(outdir)
-        record["message"] = message
+            message = f"cancelled at iteration {solution.iterations} by request"
+        record = {**solution.summary(), "run_dir": str(outdir), "message": message}
         self.store.finish(job.id, status, message, record)
         log.info("job %s: %s", job.id, message)
 

@@ -12,9 +12,9 @@ from functools import cached_property
 
 import numpy as np
 
-from msk_model import JumpModel, load_model
+from msk_model import JumpModel, load_model, objective
 from msk_model.posture import equilibrium, standing_com_height
-from msk_model.simulate import SimResult
+from msk_model.simulate import SimResult, SimStatus
 from msk_services.spec import ProblemSpec
 
 EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
@@ -23,7 +23,8 @@ EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
 @dataclass(frozen=True)
 class Outcome:
     """What the optimizer needs of one simulation. ``objective`` is to be
-    maximized: jump height (Table V's definition, by eq. 10) minus eq. 11."""
+    maximized: jump height (Table V's definition, by eq. 10) minus eq. 11
+    (``msk_model.objective``); -inf for a simulation that diverged."""
 
     objective: float
     jump_height_m: float
@@ -105,11 +106,12 @@ class JumpProblem:
     def outcome(self, r: SimResult) -> Outcome:
         """Objective and summary of a simulation (its penalty integral and peak
         force include what a continued run carried in)."""
-        penalty = self.spec.penalty_weight * r.penalty_integral
-        height = r.score_height() - self.standing_height
-        diverged = r.status.value == "diverged"
-        objective = height - penalty if not diverged else -np.inf
-        return Outcome(objective=float(objective), jump_height_m=float(height),
+        penalty = objective.ligament_penalty(r, self.spec.penalty_weight)
+        height = objective.jump_height(r, self.standing_height)
+        value = objective.objective(r, self.standing_height, self.spec.penalty_weight)
+        if r.status == SimStatus.DIVERGED:
+            value = -np.inf
+        return Outcome(objective=float(value), jump_height_m=float(height),
                        penalty=float(penalty), liftoff_time_s=r.liftoff_time,
                        peak_vgrf_n=float(r.peak_vgrf), status=r.status.value,
                        message=r.message, steps=r.steps)

@@ -14,56 +14,16 @@ import json
 from collections.abc import Callable, Mapping
 from typing import Any
 
-import mujoco
 import numpy as np
 
+from msk_model import kinematics
 from msk_model.model import JumpModel
+from msk_model.objective import liftoff_time
 from msk_model.simulate import Trajectory
-from msk_services.outputs import ANGLE_FIGURES, center_of_pressure, liftoff_time
+from msk_services.results.paper import ANGLE_FIGURES
 
 REPLAY_FPS = 500.0
 """The frame rate the replay is stored at (every 2 ms of the 1 kHz record)."""
-
-_GEOM_TYPES = {int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
-               int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
-               int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
-               int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
-               int(mujoco.mjtGeom.mjGEOM_BOX): "box"}
-
-
-def _name(mj: mujoco.MjModel, kind: mujoco.mjtObj, i: int) -> str:
-    return mujoco.mj_id2name(mj, kind, i) or ""
-
-
-def _static_bodies(mj: mujoco.MjModel) -> list[dict[str, Any]]:
-    """The segments and their visual geoms in the body frame (wrap cylinders left out)."""
-    bodies: list[dict[str, Any]] = []
-    for b in range(1, mj.nbody):
-        geoms = []
-        for g in range(mj.ngeom):
-            if int(mj.geom_bodyid[g]) != b or int(mj.geom_type[g]) not in _GEOM_TYPES:
-                continue
-            if _name(mj, mujoco.mjtObj.mjOBJ_GEOM, g).startswith("wrap_"):
-                continue
-            geoms.append({"type": _GEOM_TYPES[int(mj.geom_type[g])],
-                          "size": [float(v) for v in mj.geom_size[g]],
-                          "pos": [float(v) for v in mj.geom_pos[g]],
-                          "quat": [float(v) for v in mj.geom_quat[g]],
-                          "rgba": [round(float(v), 3) for v in mj.geom_rgba[g]]})
-        bodies.append({"name": _name(mj, mujoco.mjtObj.mjOBJ_BODY, b), "geoms": geoms})
-    return bodies
-
-
-def _muscle_paths(mj: mujoco.MjModel, d: mujoco.MjData) -> list[np.ndarray]:
-    """Each tendon's path points (k, 3) in the current ``d`` (after mj_fwdPosition)."""
-    xpos = np.asarray(d.wrap_xpos).reshape(-1, 3)
-    obj = np.asarray(d.wrap_obj).reshape(-1)
-    paths = []
-    for t in range(mj.ntendon):
-        adr, num = int(d.ten_wrapadr[t]), int(d.ten_wrapnum[t])
-        keep = obj[adr:adr + num] != -2  # drop pulley markers
-        paths.append(xpos[adr:adr + num][keep])
-    return paths
 
 
 def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
@@ -71,34 +31,18 @@ def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
     """The replay arrays (frames at ``fps`` or the record's rate, whichever is lower)
     and the JSON-ready meta. Muscle paths are padded to one point count by repeating
     each path's last point."""
-    mj = model.mj
     t = np.asarray(traj.time)
     step = max(1, round((1.0 / fps) / max(float(np.median(np.diff(t))), 1e-9))) \
         if t.size > 1 else 1
     idx = _every(t.size, step)
-    d = mujoco.MjData(mj)
-    nb = mj.nbody - 1
-    body_pos = np.empty((idx.size, nb, 3))
-    body_quat = np.empty((idx.size, nb, 4))
-    frames_paths: list[list[np.ndarray]] = []
-    for k, i in enumerate(idx):
-        d.qpos[:] = traj.q[i]
-        mujoco.mj_fwdPosition(mj, d)
-        body_pos[k] = d.xpos[1:]
-        body_quat[k] = d.xquat[1:]
-        frames_paths.append(_muscle_paths(mj, d))
-    npoint = max(len(p) for fp in frames_paths for p in fp)
-    paths = np.empty((idx.size, mj.ntendon, npoint, 3))
-    for k, fp in enumerate(frames_paths):
-        for m, p in enumerate(fp):
-            paths[k, m, :len(p)] = p
-            paths[k, m, len(p):] = p[-1]
-    cop, _ = center_of_pressure(model, traj)
+    poses = kinematics.poses(model, np.asarray(traj.q)[idx])
+    cop, _ = kinematics.center_of_pressure(model, traj.q, traj.spring_force)
     foot_force = np.stack([traj.grf_right, traj.grf_left], axis=1)
     grf = traj.grf_total
     com_acc = traj.com_acc
     arrays = {
-        "time": t[idx], "body_pos": body_pos, "body_quat": body_quat, "muscle_paths": paths,
+        "time": t[idx], "body_pos": poses.body_pos, "body_quat": poses.body_quat,
+        "muscle_paths": poses.muscle_paths,
         "activation": np.asarray(traj.activation)[idx],
         "excitation": np.asarray(traj.excitation)[idx],
         "cop": cop[idx], "foot_force": foot_force[idx],
@@ -114,7 +58,7 @@ def build_replay(model: JumpModel, traj: Trajectory, standing_com_height: float,
         "standing_com_height_m": float(standing_com_height),
         "muscles": list(model.muscle_names),
         "coordinates": list(model.coordinates),
-        "bodies": _static_bodies(mj),
+        "bodies": kinematics.body_geometry(model),
         "figures": {key: {"title": title, "panels": [list(p) for p in panels]}
                     for key, _png, title, panels in ANGLE_FIGURES},
     }

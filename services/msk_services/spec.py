@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 from msk_model import ModelOptions
 from msk_model.ground import GroundParams
 from msk_model.muscles import ACTUATORS
+from msk_model.objective import PENALTY_WEIGHT
 from msk_model.options import MuscleCurves
 
 
@@ -142,7 +143,7 @@ class ProblemSpec(_Strict):
     node_spacing_s: float = Field(0.02, gt=0.0, le=0.2, description="time between nodes")
     symmetric: bool = Field(True, description="left = right excitations (432 unknowns)")
     time_limit_s: float = Field(0.6, gt=0.0, le=3.0, description="simulation time limit")
-    penalty_weight: float = Field(0.001, ge=0.0, le=1.0, description="w of eq. 11")
+    penalty_weight: float = Field(PENALTY_WEIGHT, ge=0.0, le=1.0, description="w of eq. 11")
     model: ModelSpec = Field(default_factory=ModelSpec)
     optimizer: OptimizerSpec = Field(default_factory=OptimizerSpec)
     initial_guess: InitialGuess = Field(default_factory=InitialGuess)

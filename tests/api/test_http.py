@@ -10,7 +10,7 @@ import io
 import numpy as np
 import pytest
 
-from msk_services.outputs import EXPORTS
+from msk_services.results import EXPORTS
 from tests.api.server import Server, events, follow, tiny_spec
 
 

@@ -16,8 +16,8 @@ import pytest
 from msk_services.coordinator import Coordinator
 from msk_services.evaluators import LocalEvaluator
 from msk_services.jobs import JobStatus, JobStore
-from msk_services.outputs import EXPORTS
 from msk_services.replay import array_text, load_replay, replay_json
+from msk_services.results import EXPORTS
 from msk_services.spec import OptimizerSpec, ProblemSpec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.sqp import SQPState

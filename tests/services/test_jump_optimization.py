@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 
 from msk_services.evaluators import LocalEvaluator, SerialEvaluator
 from msk_services.oracle import JumpOracle
-from msk_services.solve import finish, solve
+from msk_services.solve import solve
 from msk_services.spec import ProblemSpec
 from msk_services.sqp import SQPState, Status
 
@@ -60,8 +61,8 @@ def test_forward_differences_agree_with_central_differences(small_spec: ProblemS
 def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
                                               evaluator: LocalEvaluator, tmp_path: Path) -> None:
     heights: list[float] = []
-    result, _ = solve(small_spec, evaluator, tmp_path,
-                           on_progress=lambda p: heights.append(p.jump_height_m) and None)
+    result = solve(small_spec, evaluator, tmp_path,
+                   on_progress=lambda p: heights.append(p.jump_height_m) and None)
     first = JumpOracle(small_spec, evaluator)
     h0 = first.evaluate(first.problem.initial_guess()).outcome.jump_height_m
     assert result.iterations == 2 and result.status is Status.ITERATION_LIMIT
@@ -73,10 +74,10 @@ def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
 def test_resume_after_interruption_is_bit_for_bit(small_spec: ProblemSpec,
                                                   evaluator: LocalEvaluator,
                                                   tmp_path: Path) -> None:
-    whole, _ = solve(small_spec, evaluator, tmp_path / "whole")
-    stopped, _ = solve(small_spec, evaluator, tmp_path / "cut", on_progress=lambda p: True)
+    whole = solve(small_spec, evaluator, tmp_path / "whole")
+    stopped = solve(small_spec, evaluator, tmp_path / "cut", on_progress=lambda p: True)
     assert stopped.status is Status.CANCELLED and stopped.iterations == 1
-    resumed, _ = solve(small_spec, evaluator, tmp_path / "cut", resume=True)
+    resumed = solve(small_spec, evaluator, tmp_path / "cut", resume=True)
     assert resumed.iterations == whole.iterations
     assert np.array_equal(resumed.x, whole.x) and resumed.f == whole.f
     a = SQPState.load(tmp_path / "whole" / "state")
@@ -88,8 +89,8 @@ def test_iterates_are_identical_on_any_evaluator(small_spec: ProblemSpec, tmp_pa
                                                  ) -> None:
     spec = small_spec.model_copy(update={"optimizer": small_spec.optimizer.model_copy(
         update={"max_iterations": 1})})
-    a, _ = solve(spec, SerialEvaluator(), tmp_path / "serial")
-    b, _ = solve(spec, LocalEvaluator(3), tmp_path / "three")
+    a = solve(spec, SerialEvaluator(), tmp_path / "serial")
+    b = solve(spec, LocalEvaluator(3), tmp_path / "three")
     assert np.array_equal(a.x, b.x) and a.f == b.f
 
 
@@ -107,8 +108,11 @@ def test_a_solve_that_stalls_before_its_first_step_ends_cleanly(
 
     monkeypatch.setattr(JumpOracle, "gradient", uphill)
     seen: list[object] = []
-    result, oracle = solve(small_spec, evaluator, tmp_path, on_progress=seen.append)
+    result = solve(small_spec, evaluator, tmp_path, on_progress=seen.append)
     assert result.status is Status.STALLED and result.iterations == 0, result.message
     assert seen == []  # no iteration to report
-    done = finish(small_spec, oracle, result, tmp_path, wall_s=1.0, write_report=False)
-    assert done.summary["status"] == "stalled" and done.summary["iterations"] == 0
+    result.write(tmp_path, report=False)
+    summary = json.loads((tmp_path / "result.json").read_text())
+    assert summary["status"] == "stalled" and summary["iterations"] == 0
+    assert summary == pytest.approx(result.summary(), nan_ok=True)
+    assert (tmp_path / "coordinates.mot").is_file() and not (tmp_path / "report.html").exists()

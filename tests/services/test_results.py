@@ -1,4 +1,5 @@
-"""Output files and the report of a jump, on a short real trajectory (extensor burst)."""
+"""The results of a jump (files, metrics, report), on a short real trajectory (extensor
+burst)."""
 
 from __future__ import annotations
 
@@ -15,9 +16,12 @@ import pytest
 
 from msk_model import JumpModel, ModelError
 from msk_model.io import read_excitations, trajectory_columns
+from msk_model.kinematics import spring_positions
+from msk_model.objective import liftoff_frame, liftoff_time
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import Excitations, G, SimStatus, Trajectory, simulate
-from msk_services import outputs
+from msk_services import results
+from msk_services.results import exports, figures
 
 EXTENSORS = ("SOL", "GAS", "VAS", "HAMS", "GMAXL", "GMAXM", "ADM", "ERCSPN")
 FILES = ("excitations.csv", "trajectory.csv", "coordinates.mot", "activations.sto",
@@ -43,7 +47,7 @@ def run(model: JumpModel, tmp_path_factory: pytest.TempPathFactory
                 "jump_height_m": 0.2 + 0.01 * i, "step_norm": 0.1 / (i + 1),
                 "trust_radius": 0.1, "wall_s": 2.0 * i} for i in range(5)]
     out = tmp_path_factory.mktemp("jump")
-    metrics = outputs.write_all(out, model, traj, ex.times, ex.values, history, standing)
+    metrics = results.write_all(out, model, traj, ex.times, ex.values, history, standing)
     return traj, ex, standing, out, metrics
 
 
@@ -62,7 +66,7 @@ def test_excitations_csv_reads_back(model: JumpModel, run: Any) -> None:
     np.testing.assert_allclose(back.times, ex.times)
     np.testing.assert_allclose(back.values, ex.values)
     with pytest.raises(ModelError):
-        outputs.write_excitations_csv(out / "bad.csv", model, ex.times, ex.values[:, :27])
+        results.write_excitations_csv(out / "bad.csv", model, ex.times, ex.values[:, :27])
 
 
 def test_trajectory_csv_columns_and_rows(model: JumpModel, run: Any) -> None:
@@ -75,7 +79,7 @@ def test_trajectory_csv_columns_and_rows(model: JumpModel, run: Any) -> None:
 
 def test_mot_header_and_knee_angle_in_degrees(model: JumpModel, run: Any) -> None:
     traj, _, _, out, _ = run
-    header, labels, data = outputs.read_storage(out / "coordinates.mot")
+    header, labels, data = results.read_storage(out / "coordinates.mot")
     assert header["version"] == "1" and header["inDegrees"] == "yes"
     assert int(header["nRows"]) == traj.time.size == data.shape[0]
     assert int(header["nColumns"]) == 24 == len(labels)
@@ -107,11 +111,11 @@ def test_opensim_reads_the_mot_and_sto(model: JumpModel, run: Any) -> None:
 def test_sto_files_hold_the_trajectory(model: JumpModel, run: Any) -> None:
     traj, _, _, out, _ = run
     for name, values in (("activations.sto", traj.activation), ("forces.sto", traj.force)):
-        header, labels, data = outputs.read_storage(out / name)
+        header, labels, data = results.read_storage(out / name)
         assert header["inDegrees"] == "no" and labels == ["time", *model.muscle_names]
         np.testing.assert_allclose(data[:, 1:], values, rtol=1e-9, atol=1e-9)
-    header, labels, data = outputs.read_storage(out / "grf.sto")
-    assert labels == ["time", *outputs.grf_labels()]
+    header, labels, data = results.read_storage(out / "grf.sto")
+    assert labels == ["time", *results.grf_labels()]
     c = {n: data[:, i] for i, n in enumerate(labels)}
     for k, a in enumerate("xyz"):
         np.testing.assert_allclose(c[f"ground_force_r_v{a}"] + c[f"ground_force_l_v{a}"],
@@ -121,7 +125,7 @@ def test_sto_files_hold_the_trajectory(model: JumpModel, run: Any) -> None:
     cop_x = (fr * c["ground_force_r_px"][0] + fl * c["ground_force_l_px"][0]) / (fr + fl)
     assert cop_x == pytest.approx(traj.com[0, 0], abs=2e-3)
     assert c["ground_force_r_pz"][0] > 0.0 > c["ground_force_l_pz"][0]  # z points right
-    pos = outputs.spring_positions(model, traj.q[:1])[0]
+    pos = spring_positions(model, traj.q[:1])[0]
     assert pos[:5, 0].min() <= c["ground_force_r_px"][0] <= pos[:5, 0].max()
 
 
@@ -145,7 +149,7 @@ def test_metrics_are_the_hand_checked_numbers(model: JumpModel, run: Any) -> Non
     assert m["liftoff_time_s"] == traj.result.liftoff_time
     assert traj.result.liftoff_time is not None
     assert traj.result.liftoff_time <= traj.result.t_final
-    k = outputs.liftoff_frame(traj)
+    k = liftoff_frame(traj)
     assert traj.time[k] <= traj.result.liftoff_time < traj.time[k] + 1e-9 + (
         traj.time[1] - traj.time[0])
     push_off = traj.grf_total[: k + 1]  # the renewed contact's forces are not the jump's
@@ -173,16 +177,16 @@ def test_proximal_to_distal_when_the_plantarflexors_start_later(model: JumpModel
     for name in ("SOL_r", "GAS_r"):
         j = model.muscle_names.index(name)
         u[:, j] = np.where(late, u[:, j], 0.05)
-    m = outputs.jump_metrics(model, dataclasses.replace(traj, excitation=u), 1.0)
+    m = results.jump_metrics(model, dataclasses.replace(traj, excitation=u), 1.0)
     assert m["onset_SOL_s"] > 0.1 and m["proximal_to_distal"] is True
 
 
 def test_no_liftoff_has_no_liftoff_time(model: JumpModel) -> None:
     traj = simulate(model, burst(model), equilibrium(model).state, t_end=0.03)
     assert traj.result.status == SimStatus.T_END
-    m = outputs.jump_metrics(model, traj, standing_com_height(model))
+    m = results.jump_metrics(model, traj, standing_com_height(model))
     assert m["liftoff_time_s"] is None and m["status"] == "t_end"
-    assert outputs.liftoff_time(traj) == pytest.approx(traj.time[-1])
+    assert liftoff_time(traj) == pytest.approx(traj.time[-1])
 
 
 def test_history_json_round_trips(run: Any) -> None:
@@ -193,8 +197,8 @@ def test_history_json_round_trips(run: Any) -> None:
 
 def test_paper_values_have_sources_and_match_the_metrics(run: Any) -> None:
     m = run[4]
-    assert outputs.PAPER["jump_height_m"]["model"] == 0.369
-    for key, p in outputs.PAPER.items():
+    assert results.PAPER["jump_height_m"]["model"] == 0.369
+    for key, p in results.PAPER.items():
         assert key in m and p["source"]
         if p["subjects_min"] is not None and p["subjects_max"] is not None:
             assert p["subjects_min"] <= p["model"] <= p["subjects_max"]
@@ -224,12 +228,25 @@ def test_report_without_history(model: JumpModel, run: Any, tmp_path: Path,
         path.write_bytes(b"png")
         return path.name
 
-    for name in ("_plot_sticks", "_plot_excitations", "_plot_grf", "_plot_com",
-                 "_plot_angles", "_plot_history"):
-        monkeypatch.setattr(outputs, name, stub)
+    for name in ("plot_sticks", "plot_excitations", "plot_grf", "plot_com",
+                 "plot_angles", "plot_history"):
+        monkeypatch.setattr(figures, name, stub)
     traj, ex, _, _, m = run
-    path = outputs.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
+    path = results.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
     text = path.read_text()
     assert "No optimizer history" in text and not (tmp_path / "optimizer_history.png").exists()
     srcs = re.findall(r'<img src="([^"]+)"', text)
     assert len(srcs) == 8 and all((tmp_path / s).is_file() for s in srcs)
+
+
+def test_the_export_texts_are_the_files(model: JumpModel, run: Any) -> None:
+    """What the coordinator stores is what write_all wrote; only trajectory.csv gets the
+    CSV standard's CRLF in its file."""
+    traj, ex, _, out, _ = run
+    texts = exports.export_texts(model, traj, ex.times, ex.values)
+    assert tuple(texts) == results.EXPORTS
+    for name, text in texts.items():
+        assert text == (out / name).read_text(), name
+        raw = (out / name).read_bytes()
+        assert raw == text.encode().replace(b"\n", b"\r\n" if name == "trajectory.csv"
+                                           else b"\n"), name

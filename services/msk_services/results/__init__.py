@@ -1,0 +1,38 @@
+"""The results of a solved jump: the paper's numbers (``paper``), the metrics of the
+Results section (``metrics``), the files other tools read (``exports``), the figures
+(``figures``), the HTML report (``report``) and all of them in one folder (``files``).
+
+World frame everywhere: x fore-aft (anterior positive), y up, z to the right.
+"""
+
+from msk_services.results.exports import (
+    EXPORTS,
+    export_texts,
+    grf_labels,
+    read_storage,
+    write_excitations_csv,
+    write_exports,
+    write_mot,
+    write_sto,
+)
+from msk_services.results.files import jsonable, write_all, write_outputs
+from msk_services.results.metrics import ONSET_MIN_PEAK, jump_metrics, onset_time
+from msk_services.results.paper import (
+    ANGLE_FIGURES,
+    DISTAL,
+    ONSET_MUSCLES,
+    PAPER,
+    PROXIMAL,
+    TABLE_V_MODEL_CM,
+    TABLE_V_SUBJECTS_CM,
+    PaperValue,
+)
+from msk_services.results.report import comparison_rows, renewed_contact_text, write_report
+
+__all__ = [
+    "ANGLE_FIGURES", "DISTAL", "EXPORTS", "ONSET_MIN_PEAK", "ONSET_MUSCLES", "PAPER",
+    "PROXIMAL", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue", "comparison_rows",
+    "export_texts", "grf_labels", "jsonable", "jump_metrics", "onset_time", "read_storage",
+    "renewed_contact_text", "write_all", "write_excitations_csv", "write_exports",
+    "write_mot", "write_outputs", "write_report", "write_sto",
+]

@@ -1,0 +1,111 @@
+"""The numbers of the paper's Results section for a recorded jump."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from msk_model import objective
+from msk_model.model import JumpModel
+from msk_model.simulate import SimStatus, Trajectory
+from msk_services.results.paper import DISTAL, ONSET_MUSCLES, PROXIMAL
+
+ONSET_MIN_PEAK = 0.1
+"""A muscle whose excitation never reaches this is never "on"."""
+
+
+def onset_time(time: np.ndarray, u: np.ndarray, fraction: float = 0.5,
+               min_peak: float = ONSET_MIN_PEAK) -> float | None:
+    """First time (s, as in ``time``) at which ``u`` exceeds ``fraction`` of its maximum
+    (``time[0]`` if it starts there); None when ``u`` never reaches ``min_peak``."""
+    peak = float(np.max(u))
+    if peak < min_peak:
+        return None
+    idx = int(np.argmax(u > fraction * peak))
+    return float(time[idx])
+
+
+def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
+                  k: int) -> dict[str, Any]:
+    """The :data:`~msk_services.results.paper.PAPER` keys, then the context."""
+    r = traj.result
+    y, vy = float(traj.com[k, 1]), float(traj.com_vel[k, 1])
+    grf = traj.grf_total[:k + 1]  # peaks of the push-off: a foot touching down again after
+    ifx = int(np.argmax(np.abs(grf[:, 0])))  # lift-off (a failed hop) is not the jump's
+    qp = model.to_paper_units(traj.q)
+    back = model.coordinates.index("lumbar_extension")
+    return {
+        "jump_height_m": objective.jump_height(r, float(standing)),
+        "liftoff_time_s": r.liftoff_time if r.status == SimStatus.LIFTOFF else None,
+        "peak_vgrf_n": float(np.max(grf[:, 1])),
+        "peak_foreaft_n": float(abs(grf[ifx, 0])),
+        "liftoff_vcom_mps": vy,
+        "peak_acom_mps2": float(np.max(traj.com_acc[:k + 1, 1])),
+        "back_extension_deg": float(qp[k, back] - qp[0, back]),
+        "status": str(r.status.value),
+        "t_final_s": float(r.t_final),
+        "standing_com_height_m": float(standing),
+        "liftoff_com_height_m": y,
+        "peak_foreaft_signed_n": float(grf[ifx, 0]),
+        "penalty_integral": float(r.penalty_integral),
+        "mass_kg": float(model.mass),
+        "relanded": bool(r.relanded),
+        "reland_time_s": r.reland_time,
+        "reland_peak_vgrf_n": float(r.reland_peak_vgrf) if r.relanded else None,
+        "clear_time_s": r.clear_time,
+        "discounted_m": float(r.discounted),
+    }
+
+
+def _onsets(model: JumpModel, traj: Trajectory, fraction: float) -> dict[str, Any]:
+    """``onset_<M>_s`` for :data:`ONSET_MUSCLES` and GMAX, and ``proximal_to_distal``."""
+    mcol = {n: i for i, n in enumerate(model.muscle_names)}
+    out: dict[str, Any] = {}
+    onsets: dict[str, float | None] = {}
+    for m in ONSET_MUSCLES:
+        onsets[m] = onset_time(traj.time, traj.excitation[:, mcol[f"{m}_r"]], fraction)
+        out[f"onset_{m}_s"] = onsets[m]
+    gmax = [t for t in (onsets["GMAXL"], onsets["GMAXM"]) if t is not None]
+    onsets["GMAX"] = min(gmax) if gmax else None
+    out["onset_GMAX_s"] = onsets["GMAX"]
+    prox = [onsets[m] for m in PROXIMAL]
+    dist = [math.inf if onsets[m] is None else onsets[m] for m in DISTAL]
+    out["proximal_to_distal"] = bool(
+        all(p is not None for p in prox)
+        and max(p for p in prox if p is not None) < min(d for d in dist if d is not None))
+    return out
+
+
+def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float, *,
+                 onset_fraction: float = 0.5) -> dict[str, Any]:
+    """The numbers of the paper's Results section for ``traj`` (SI units; angles in deg).
+
+    Keys of ``PAPER``: ``jump_height_m`` (``objective.jump_height``: eq. 10 once the feet
+    have cleared the ground, counting no ground force after they leave, above
+    ``standing_com_height``; docs/decisions/0021-objective.md), ``liftoff_time_s`` (the
+    lift-off instant, else None), ``peak_vgrf_n`` (max total vertical ground force up to
+    lift-off), ``peak_foreaft_n`` (max |total fore-aft force|), ``liftoff_vcom_mps`` (COM
+    vertical velocity at lift-off), ``peak_acom_mps2`` (max of ``traj.com_acc`` y up to
+    lift-off), ``back_extension_deg`` (q7 at lift-off minus q7 at the first frame;
+    extension > 0).
+    Also ``onset_<M>_s`` for ``ONSET_MUSCLES`` (right-side excitation, s from the start,
+    see :func:`onset_time`; None for a muscle never above ``ONSET_MIN_PEAK``),
+    ``onset_GMAX_s`` (earlier of GMAXL/GMAXM), ``proximal_to_distal`` (every one of
+    ``PROXIMAL`` has an onset strictly before each of ``DISTAL``; a distal muscle that never
+    turns on counts as later), and context: ``status``, ``t_final_s``,
+    ``standing_com_height_m``, ``liftoff_com_height_m``, ``peak_foreaft_signed_n``,
+    ``penalty_integral``, ``mass_kg``, ``<coord>_liftoff_deg`` for the right hip
+    flexion, knee and ankle angles, and renewed contact: ``relanded``, ``reland_time_s``,
+    ``reland_peak_vgrf_n`` (None unless the feet bore load again after they cleared),
+    ``clear_time_s`` and ``discounted_m`` (eq. 10 that ground force after lift-off would
+    have added).
+    """
+    k = objective.liftoff_frame(traj)
+    out = _paper_values(model, traj, standing_com_height, k)
+    qp = model.to_paper_units(traj.q)
+    for c in ("hip_flexion_r", "knee_angle_r", "ankle_angle_r"):
+        out[f"{c}_liftoff_deg"] = float(qp[k, model.coordinates.index(c)])
+    out.update(_onsets(model, traj, onset_fraction))
+    return out

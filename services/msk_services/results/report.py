@@ -1,0 +1,203 @@
+"""The HTML report of a solved jump: the comparison with the paper, Table V, the muscle
+onsets, Figures 9-15, stick figures and the optimizer's history (``report.html`` and
+its PNGs, no other assets)."""
+
+from __future__ import annotations
+
+import html
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from msk_model.model import JumpModel
+from msk_model.objective import liftoff_time
+from msk_model.posture import standing_com_height
+from msk_model.simulate import SimResult, Trajectory
+from msk_services.results import figures
+from msk_services.results.paper import (
+    ANGLE_FIGURES,
+    DISPLAY,
+    ONSET_MUSCLES,
+    PAPER,
+    PAPER_ONSET,
+    TABLE_V_MODEL_CM,
+    TABLE_V_SUBJECTS_CM,
+    PaperValue,
+)
+
+_CSS = """
+body{font-family:system-ui,sans-serif;max-width:1200px;margin:1.5em auto;color:#222}
+table{border-collapse:collapse;margin:0.6em 0 1.2em}
+th,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:right}
+th:first-child,td:first-child{text-align:left}
+td.note{text-align:left;font-size:0.8em;color:#555;max-width:32em}
+.in{background:#e6f4e6}.out{background:#fbe9e7}
+img{max-width:100%;border:1px solid #ddd;margin:0.3em 0 1em}
+"""
+
+
+def _num(x: Any, scale: float = 1.0, dec: int = 3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "–"
+    return f"{float(x) * scale:.{dec}f}"
+
+
+def _subjects(p: PaperValue, scale: float, dec: int) -> str:
+    parts = []
+    if p["subjects_min"] is not None and p["subjects_max"] is not None:
+        lo, hi = _num(p["subjects_min"], scale, dec), _num(p["subjects_max"], scale, dec)
+        parts.append(f"{lo} – {hi}")
+    if p["subjects_mean"] is not None:
+        parts.append(f"mean {_num(p['subjects_mean'], scale, dec)}")
+    return ", ".join(parts)
+
+
+def comparison_rows(metrics: Mapping[str, Any]) -> list[dict[str, str]]:
+    """Rows of the report's comparison table, one per :data:`PAPER` key, as display
+    strings: metric, unit, this result, paper model, subjects, within (``yes``/``no``/``–``,
+    whether this result lies in the subjects' range), source."""
+    rows = []
+    for key, p in PAPER.items():
+        scale, unit, dec = DISPLAY[key]
+        v = metrics.get(key)
+        within = "–"
+        if v is not None and p["subjects_min"] is not None and p["subjects_max"] is not None:
+            within = "yes" if p["subjects_min"] <= float(v) <= p["subjects_max"] else "no"
+        rows.append({"metric": p["label"], "unit": unit, "result": _num(v, scale, dec),
+                     "paper": _num(p["model"], scale, dec), "subjects": _subjects(p, scale, dec),
+                     "within": within, "source": p["source"]})
+    return rows
+
+
+def _table(head: Sequence[str], rows: Iterable[Sequence[str]],
+           classes: Iterable[str] | None = None) -> str:
+    cls = list(classes) if classes is not None else None
+    out = ["<table><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in head) + "</tr>"]
+    for k, r in enumerate(rows):
+        c = f' class="{cls[k]}"' if cls and cls[k] else ""
+        out.append(f"<tr{c}>" + "".join(
+            f'<td class="note">{html.escape(x[5:])}</td>' if x.startswith("note:")
+            else f"<td>{html.escape(x)}</td>" for x in r) + "</tr>")
+    out.append("</table>")
+    return "\n".join(out)
+
+
+def _img(name: str, alt: str) -> str:
+    return f'<img src="{html.escape(name)}" alt="{html.escape(alt)}">'
+
+
+def renewed_contact_text(r: SimResult) -> str:
+    """One sentence on whether the feet bore load again after they cleared the ground."""
+    if not r.relanded or r.reland_time is None:
+        return "No renewed contact after the feet cleared the ground."
+    return (f"<b>Renewed contact</b> at t = {r.reland_time:.4f} s, peak vertical force "
+            f"{r.reland_peak_vgrf:.0f} N; it does not count toward the jump height "
+            f"(eq. 10 is read when the feet cleared, t = {r.clear_time or 0.0:.4f} s).")
+
+
+def _figures(out: Path, model: JumpModel, traj: Trajectory, t0: float, standing: float,
+             nt: np.ndarray, nv: np.ndarray, history: Sequence[Mapping[str, Any]]
+             ) -> dict[str, str]:
+    """Every figure of the report, drawn into ``out``: key -> PNG file name."""
+    figs: dict[str, str] = {}
+    figs["sticks"] = figures.plot_sticks(out / "stick_figures.png", model, traj, t0)
+    figs["fig9"] = figures.plot_excitations(out / "fig09_excitations.png", model, traj, t0,
+                                            nt, nv)
+    figs["fig10"] = figures.plot_grf(out / "fig10_grf.png", traj, t0)
+    figs["fig11"] = figures.plot_com(out / "fig11_com.png", traj, t0, standing)
+    for key, fname, title, panels in ANGLE_FIGURES:
+        figs[key] = figures.plot_angles(out / fname, model, traj, t0, title, panels)
+    if history:
+        figs["history"] = figures.plot_history(out / "optimizer_history.png", history)
+    return figs
+
+
+def _comparison_tables(metrics: Mapping[str, Any], t0: float) -> list[str]:
+    """The comparison with the paper, Table V and the muscle onsets, as HTML."""
+    rows = comparison_rows(metrics)
+    comp = _table(["Metric", "Unit", "This result", "Paper model", "Subjects", "In range",
+                   "Source"],
+                  [[r["metric"], r["unit"], r["result"], r["paper"], r["subjects"], r["within"],
+                    "note:" + r["source"]] for r in rows],
+                  [{"yes": "in", "no": "out"}.get(r["within"], "") for r in rows])
+    jh = metrics.get("jump_height_m")
+    tv_rows = [[f"Subject {s}", f"{v:.0f}"] for s, v in TABLE_V_SUBJECTS_CM.items()]
+    tv_rows += [["Model (paper)", f"{TABLE_V_MODEL_CM:.1f}"],
+                ["This result", _num(jh, 100.0, 1)]]
+    table_v = _table(["", "Jump height (cm)"], tv_rows)
+    onset_rows = []
+    for m in (*ONSET_MUSCLES, "GMAX"):
+        ts = metrics.get(f"onset_{m}_s")
+        onset_rows.append([m, _num(ts, 1.0, 3),
+                           _num(None if ts is None else float(ts) - t0, 1.0, 3),
+                           PAPER_ONSET.get(m, "beginning")])
+    onsets = _table(["Muscle (right)", "Onset (s from start)", "Onset (s from lift-off)",
+                     "Paper's model (Figure 9)"], onset_rows)
+    p2d = bool(metrics.get("proximal_to_distal", False))
+    return ["<h2>Comparison with the paper (Results, Table V)</h2>", comp,
+            "<h3>Table V: jump height</h3>", table_v,
+            "<h3>Muscle onsets (excitation first above half its maximum)</h3>", onsets,
+            f"<p>Proximal-to-distal sequence (ERCSPN, GMAX, ADM, VAS before SOL and GAS): "
+            f"<b>{'yes' if p2d else 'no'}</b>.</p>"]
+
+
+def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int) -> str:
+    r = traj.result
+    return (f"status <b>{html.escape(str(r.status.value))}</b> ({html.escape(r.message)}), "
+            f"t_final {r.t_final:.4f} s, {traj.time.size} frames, mass {model.mass:.2f} kg, "
+            f"standing COM height {standing:.4f} m, {nnode} control nodes, "
+            f"ligament penalty integral {r.penalty_integral:.4g}. " + renewed_contact_text(r))
+
+
+def _history(history: Sequence[Mapping[str, Any]], figs: Mapping[str, str]) -> str:
+    if not history:
+        return "<p>No optimizer history was given.</p>"
+    keys = ["iteration", "objective", "jump_height_m", "step_norm", "trust_radius", "wall_s"]
+    last = list(history)[-10:]
+    return (f"<p>{len(history)} iterations; the last {len(last)}:</p>"
+            + _table(keys, [[_num(h.get(k), 1.0, 0 if k == "iteration" else 5)
+                             for k in keys] for h in last])
+            + _img(figs["history"], "optimizer history"))
+
+
+def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: np.ndarray,
+                 node_values: np.ndarray, history: Sequence[Mapping[str, Any]],
+                 metrics: Mapping[str, Any]) -> Path:
+    """Write ``outdir/report.html`` and the PNGs it shows (beside it, no other assets) and
+    return the HTML's path. ``metrics`` is ``jump_metrics``' dict (its
+    ``standing_com_height_m`` sets Figure 11's zero). Time axes run from lift-off
+    (t = 0, negative before; the last frame when the run did not lift off). ``history``
+    entries need ``iteration``, ``objective``, ``jump_height_m`` (``step_norm``,
+    ``trust_radius``, ``wall_s`` optional); with none the history plot is left out."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = liftoff_time(traj)
+    standing = float(metrics.get("standing_com_height_m", math.nan))
+    if not math.isfinite(standing):
+        standing = standing_com_height(model)
+    nt = np.asarray(node_times, dtype=np.float64).reshape(-1)
+    nv = np.asarray(node_values, dtype=np.float64).reshape(nt.size, -1)
+    figs = _figures(out, model, traj, t0, standing, nt, nv, history)
+    body = [
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        "<title>Vertical jump: solution report</title>", f"<style>{_CSS}</style></head><body>",
+        "<h1>Maximal vertical jump: solution report</h1>",
+        "<p>Reproduction of Anderson &amp; Pandy (1999), <i>A Dynamic Optimization Solution "
+        "for Vertical Jumping in Three Dimensions</i>. Time t = 0 is lift-off.</p>",
+        f"<p>{_summary(model, traj, standing, nt.size)}</p>",
+        *_comparison_tables(metrics, t0),
+        "<h2>Stick figures</h2>", _img(figs["sticks"], "stick figures"),
+        "<h2>Figure 9: muscle excitations</h2>", _img(figs["fig9"], "excitations"),
+        "<h2>Figure 10: ground-reaction force</h2>", _img(figs["fig10"], "ground force"),
+        "<h2>Figure 11: centre of mass</h2>", _img(figs["fig11"], "centre of mass"),
+        "<h2>Figures 12-15: joint angles</h2>",
+        *(_img(figs[k], k) for k in ("fig12", "fig13", "fig14", "fig15")),
+        "<h2>Optimizer history</h2>", _history(history, figs),
+        "</body></html>",
+    ]
+    path = out / "report.html"
+    path.write_text("\n".join(body) + "\n")
+    return path
