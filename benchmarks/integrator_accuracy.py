@@ -40,9 +40,10 @@ from scipy.integrate import solve_ivp
 
 from msk_model import native
 from msk_model.io import finite_or_none
+from msk_model.layout import SAVE_EXTRA
 from msk_model.model import JumpModel, load_model
 from msk_model.options import ModelOptions
-from msk_model.simulate import SAVE_EXTRA, Excitations, SimStatus, simulate
+from msk_model.simulate import Excitations, SimStatus, simulate
 
 JOINTS = slice(6, 23)  # the 17 joint coordinates (lumbar, hips, knees, ankles, ...)
 PELVIS_POS = slice(0, 3)

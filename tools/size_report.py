@@ -1,6 +1,10 @@
 """Print the biggest product modules and functions (Python and the C core).
 
-    python tools/size_report.py [--top N] [ROOT]
+    python tools/size_report.py [--top N] [--check] [ROOT]
+
+With ``--check`` it fails (exit 1) on a module over ``MAX_MODULE`` lines or a function
+over ``MAX_FUNCTION`` lines that is not one of the ``KNOWN`` exceptions (``make lint``).
+The dashboard's JavaScript is not counted.
 
 Lines of a module are its physical lines (``wc -l``). A Python function's length is
 ``end_lineno - lineno + 1`` of its ``def`` (decorators excluded, nested functions counted
@@ -13,9 +17,19 @@ from __future__ import annotations
 import argparse
 import ast
 import re
+import sys
 from pathlib import Path
 
 PACKAGES = ("model", "services", "worker", "api", "web", "cli")
+MAX_MODULE = 400
+MAX_FUNCTION = 60
+# Known exceptions, each to be removed by the part of issue 12 that splits it (the API
+# routers per tag, the CLI's parser and command modules, the store protocol).
+KNOWN = {
+    "cli/msk_cli/main.py", "cli/msk_cli/main.py:build_parser",
+    "api/msk_api/app.py", "api/msk_api/app.py:create_app",
+    "services/msk_services/sqlstore.py",
+}
 _C_START = re.compile(r"^[A-Za-z_][\w \*]*?\b(\w+)\s*\(")
 
 
@@ -62,10 +76,20 @@ def c_functions(path: Path) -> list[tuple[int, str]]:
     return out
 
 
-def main() -> None:
+def over_limits(modules: list[tuple[int, Path]], funcs: list[tuple[int, str]]) -> list[str]:
+    """The modules and functions over the limits that are not ``KNOWN``."""
+    out = [f"module {rel}: {n} lines > {MAX_MODULE}" for n, rel in modules
+           if n > MAX_MODULE and str(rel) not in KNOWN]
+    out += [f"function {name}: {n} lines > {MAX_FUNCTION}" for n, name in funcs
+            if n > MAX_FUNCTION and name not in KNOWN]
+    return out
+
+
+def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("root", nargs="?", default=Path(__file__).resolve().parents[1], type=Path)
     ap.add_argument("--top", type=int, default=15)
+    ap.add_argument("--check", action="store_true", help="fail on sizes over the limits")
     args = ap.parse_args()
     root: Path = args.root
     files = sorted(p for pkg in PACKAGES for pattern in ("*.py", "*.c", "*.h")
@@ -85,7 +109,13 @@ def main() -> None:
     print(f"biggest functions (lines), of {len(funcs)}:")
     for n, name in funcs[: args.top]:
         print(f"  {n:5d}  {name}")
+    if not args.check:
+        return 0
+    bad = over_limits(modules, funcs)
+    for line in bad:
+        print(f"size_report: {line}", file=sys.stderr)
+    return 1 if bad else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -27,6 +27,44 @@ def _jump_like_excitations(model: JumpModel, t_end: float) -> Excitations:
     return Excitations(times, np.vstack([eq.activations, late, late]))
 
 
+def _batch_rates(model: JumpModel, exc: Excitations, state: np.ndarray, t_end: float,
+                 threads: int, repeats: int) -> dict[int, float]:
+    """Steps per second of batches of 4 x ``threads`` runs on 1 and ``threads`` threads."""
+    nsim = 4 * threads
+    node_u = np.broadcast_to(exc.values, (nsim, *exc.values.shape)).copy()
+    rates = {}
+    for n in sorted({1, threads}):
+        sim = BatchSimulator(model, n)
+        best = np.inf
+        total = 0
+        for _ in range(repeats):
+            t = time.perf_counter()
+            res = sim.run(exc.times, node_u, state, t_end=t_end, liftoff_min_t=t_end)
+            best = min(best, time.perf_counter() - t)
+            total = sum(r.steps for r in res)
+        rates[n] = total / best
+    return rates
+
+
+def _bare_rate(model: JumpModel, qpos: np.ndarray, t_end: float, repeats: int) -> float:
+    """Steps per second of bare MuJoCo (``mujoco.rollout``) on the same skeleton."""
+    bare = load_bare_model(model.options)
+    d = mujoco.MjData(bare)
+    d.qpos[:] = qpos
+    mujoco.mj_forward(bare, d)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    st = np.zeros(mujoco.mj_stateSize(bare, spec))
+    mujoco.mj_getState(bare, d, st, spec)
+    nstep = round(t_end / model.mj.opt.timestep)
+    ctrl = np.zeros((1, nstep, bare.nu))
+    best_bare = np.inf
+    for _ in range(repeats):
+        t = time.perf_counter()
+        rollout.rollout(bare, d, st[None], ctrl, skip_checks=False)
+        best_bare = min(best_bare, time.perf_counter() - t)
+    return float(nstep / best_bare)
+
+
 def bench_sim(model: JumpModel, *, t_end: float = 0.3, repeats: int = 3,
               threads: int | None = None) -> dict[str, Any]:
     """Steps per second of the full model on one thread and on all threads, the
@@ -45,35 +83,8 @@ def bench_sim(model: JumpModel, *, t_end: float = 0.3, repeats: int = 3,
         best_single = min(best_single, time.perf_counter() - t)
         steps, status = tr.result.steps, tr.result.status.value
 
-    nsim = 4 * threads
-    node_u = np.broadcast_to(exc.values, (nsim, *exc.values.shape)).copy()
-    rates = {}
-    for n in sorted({1, threads}):
-        sim = BatchSimulator(model, n)
-        best = np.inf
-        total = 0
-        for _ in range(repeats):
-            t = time.perf_counter()
-            res = sim.run(exc.times, node_u, eq.state, t_end=t_end, liftoff_min_t=t_end)
-            best = min(best, time.perf_counter() - t)
-            total = sum(r.steps for r in res)
-        rates[n] = total / best
-
-    bare = load_bare_model(model.options)
-    d = mujoco.MjData(bare)
-    d.qpos[:] = eq.qpos
-    mujoco.mj_forward(bare, d)
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    st = np.zeros(mujoco.mj_stateSize(bare, spec))
-    mujoco.mj_getState(bare, d, st, spec)
-    nstep = round(t_end / dt)
-    ctrl = np.zeros((1, nstep, bare.nu))
-    best_bare = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        rollout.rollout(bare, d, st[None], ctrl, skip_checks=False)
-        best_bare = min(best_bare, time.perf_counter() - t)
-    bare_rate = nstep / best_bare
+    rates = _batch_rates(model, exc, eq.state, t_end, threads, repeats)
+    bare_rate = _bare_rate(model, eq.qpos, t_end, repeats)
     return {
         "steps_per_s_1thread": rates[1],
         "steps_per_s_all_threads": rates[threads],

@@ -41,7 +41,16 @@ def read_excitations(path: Path, model: JumpModel) -> Excitations:
     if data.shape[1] != len(header):
         raise ModelError(f"excitations file {path}: rows must have {len(header)} values")
     t = data[:, header.index("time")]
-    values = np.zeros((t.size, model.nmuscle))
+    return Excitations(t, _muscle_columns(path, model, header, data))
+
+
+def _muscle_columns(path: Path, model: JumpModel, header: list[str], data: np.ndarray
+                    ) -> np.ndarray:
+    """The (nrow, 54) excitations of ``data`` in ``model.muscle_names`` order, from all 27
+    actuator columns (both sides alike) or all 54 sided ones."""
+    cols = [h for h in header if h != "time"]
+    known27, known54 = set(muscles.ACTUATORS), set(model.muscle_names)
+    values = np.zeros((data.shape[0], model.nmuscle))
     if set(cols) == known27 and len(cols) == 27:
         for j, name in enumerate(model.muscle_names):
             values[:, j] = data[:, header.index(name[:-2])]
@@ -53,7 +62,7 @@ def read_excitations(path: Path, model: JumpModel) -> Excitations:
             known54 - set(cols))
         raise ModelError(f"excitations file {path}: give all 27 or all 54 muscles; "
                          f"missing {missing}")
-    return Excitations(t, values)
+    return values
 
 
 def trajectory_columns(model: JumpModel) -> list[str]:

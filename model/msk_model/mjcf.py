@@ -105,13 +105,9 @@ def _visual_geoms(body: ET.Element, seg: Segment, side: str | None) -> None:
                       attrib=attrs)
 
 
-def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: ModelOptions,
-                 paths: dict[str, Any]) -> None:
-    name = _sided(seg.name, side if seg.sided else None)
-    pos = _sub(seg.inboard_to_joint, seg.body_to_joint) if seg.inboard else (0.0, 0.0, 0.0)
-    body = ET.SubElement(parent, "body", name=name, pos=_fmt(_side_point(pos, side)))
-    ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{seg.mass:.6g}",
-                  diaginertia=_fmt(seg.inertia))
+def _add_joints(body: ET.Element, seg: Segment, side: str | None,
+                options: ModelOptions) -> None:
+    """The segment's coordinates as joints, with eq. 5's damping and the MTP spring."""
     jpos = _side_point(seg.body_to_joint, side)
     for c in seg.coordinates:
         jname = _sided(c.name, side if seg.sided else None)
@@ -123,15 +119,17 @@ def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: Mo
             attrs["stiffness"] = f"{options.mtp_stiffness:.6g}"
             attrs["springref"] = "0"
         ET.SubElement(body, "joint", attrib=attrs)
-    _visual_geoms(body, seg, side)
 
-    base = seg.name
+
+def _add_springs_and_cylinders(body: ET.Element, seg: Segment, side: str | None,
+                               paths: dict[str, Any]) -> None:
+    """The segment's ground-spring sites and the muscles' wrapping cylinders on it."""
     for sname, sbody, spos in spring_sites():
-        if sbody == base and side:
+        if sbody == seg.name and side:
             ET.SubElement(body, "site", name=f"spring_{sname}_{side}",
                           pos=_fmt(_side_point(spos, side)), size="0.006", rgba="1 0.3 0.1 1")
     for cname, cyl in paths["cylinders"].items():
-        if cyl["body"] == base:
+        if cyl["body"] == seg.name:
             for sd in ([side] if side else list(SIDES)):
                 ET.SubElement(body, "geom", name=f"wrap_{cname}_{sd}", type="cylinder",
                               pos=_fmt(_side_point(cyl["pos"], sd)),
@@ -139,20 +137,41 @@ def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: Mo
                               size=f"{cyl['radius']:.6g} {cyl['half_length']:.6g}",
                               contype="0", conaffinity="0", group="3", mass="0",
                               rgba="0.5 0.5 0.9 0.3")
+
+
+def _add_path_sites(body: ET.Element, seg: Segment, side: str | None,
+                    paths: dict[str, Any]) -> None:
+    """The muscle path points and wrapping side sites on the segment."""
+    if not (side or not seg.sided):
+        return
+    sides = [side] if side else list(SIDES)
     for mname, mus in paths["muscles"].items():
         for k, pt in enumerate(mus["points"]):
-            if pt["body"] == base and (side or not seg.sided):
-                for sd in ([side] if side else list(SIDES)):
+            if pt["body"] == seg.name:
+                for sd in sides:
                     ET.SubElement(body, "site", name=f"{mname}_{sd}_p{k}",
                                   pos=_fmt(_side_point(pt["pos"], sd)), size="0.004",
                                   group="4")
         for k, wr in enumerate(mus.get("wraps", [])):
             ss = wr.get("sidesite")
-            if ss and ss["body"] == base and (side or not seg.sided):
-                for sd in ([side] if side else list(SIDES)):
+            if ss and ss["body"] == seg.name:
+                for sd in sides:
                     ET.SubElement(body, "site", name=f"{mname}_{sd}_side{k}",
                                   pos=_fmt(_side_point(ss["pos"], sd)), size="0.003",
                                   group="4")
+
+
+def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: ModelOptions,
+                 paths: dict[str, Any]) -> None:
+    name = _sided(seg.name, side if seg.sided else None)
+    pos = _sub(seg.inboard_to_joint, seg.body_to_joint) if seg.inboard else (0.0, 0.0, 0.0)
+    body = ET.SubElement(parent, "body", name=name, pos=_fmt(_side_point(pos, side)))
+    ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{seg.mass:.6g}",
+                  diaginertia=_fmt(seg.inertia))
+    _add_joints(body, seg, side, options)
+    _visual_geoms(body, seg, side)
+    _add_springs_and_cylinders(body, seg, side, paths)
+    _add_path_sites(body, seg, side, paths)
     for child in _children(seg.name):
         if child.sided and not seg.sided:
             for sd in SIDES:

@@ -126,21 +126,24 @@ class Trajectory:
     @property
     def grf_right(self) -> np.ndarray:
         """(nframe, 3) total ground force on the right foot."""
-        return self.spring_force[:, :5].sum(axis=1)
+        out: np.ndarray = self.spring_force[:, :5].sum(axis=1)
+        return out
 
     @property
     def grf_left(self) -> np.ndarray:
-        return self.spring_force[:, 5:].sum(axis=1)
+        out: np.ndarray = self.spring_force[:, 5:].sum(axis=1)
+        return out
 
     @property
     def grf_total(self) -> np.ndarray:
-        return self.spring_force.sum(axis=1)
+        out: np.ndarray = self.spring_force.sum(axis=1)
+        return out
 
     @property
     def com_acc(self) -> np.ndarray:
         """(nframe, 3) centre-of-mass acceleration from the ground force (Figure 11's way)."""
         mass = self.extras["mass"]
-        acc = self.grf_total / mass
+        acc: np.ndarray = self.grf_total / mass
         acc[:, 1] -= G
         return acc
 

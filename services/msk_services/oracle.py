@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from msk_model.simulate import SAVE_EXTRA
+from msk_model.layout import SAVE_EXTRA
 from msk_services.evaluators import Batch, Evaluation, Evaluator, problem_for
 from msk_services.problem import Outcome
 from msk_services.spec import ProblemSpec
@@ -98,21 +98,15 @@ class JumpOracle:
             return h
         return float(min(h, max(0.5 * radius, self.spec.optimizer.fd_min_step)))
 
-    def gradient(self, x: np.ndarray, radius: float | None = None
-                 ) -> tuple[np.ndarray, np.ndarray]:
-        """Forward differences of f and c at ``x``: (n,), (m, n), with the step
-        :meth:`fd_step` gives for ``radius``."""
-        t0 = time.perf_counter()
-        x = np.asarray(x, dtype=np.float64)
-        nominal = self.evaluate(x)
-        f0 = -nominal.outcome.objective
-        c0 = self.constraints(nominal.outcome)
-        h = self.fd_step(radius)
+    def _perturbations(self, x: np.ndarray, nominal: Evaluation, h: float
+                       ) -> tuple[list[int], list[float], Batch | None]:
+        """The unknowns to perturb (those the nominal run can feel), their signed steps,
+        and the batch of perturbed runs, each from the nominal state saved at the node
+        before its own (None when there is nothing to run)."""
         saved = nominal.saved_states if nominal.saved_states is not None else np.zeros((0, 1))
-        dt = self.problem.model.options.timestep
-        nominal_end = nominal.outcome.steps * dt
+        nominal_end = nominal.outcome.steps * self.problem.model.options.timestep
         rows: list[int] = []
-        steps_sign: list[float] = []
+        steps: list[float] = []
         xs, states, times, pens, peaks = [], [], [], [], []
         eq = self.problem.equilibrium_state
         for i in range(self.n):
@@ -127,31 +121,41 @@ class JumpOracle:
             xi = x.copy()
             xi[i] += step
             rows.append(i)
-            steps_sign.append(step)
+            steps.append(step)
             xs.append(xi)
-            if s == 0:
-                states.append(eq)
-                times.append(0.0)
-                pens.append(0.0)
-                peaks.append(0.0)
-            else:
-                row = saved[s]
-                states.append(row[SAVE_EXTRA:])
-                times.append(row[0])
-                pens.append(row[1])
-                peaks.append(row[2])
+            row = saved[s] if s else None
+            states.append(eq if row is None else row[SAVE_EXTRA:])
+            times.append(0.0 if row is None else row[0])
+            pens.append(0.0 if row is None else row[1])
+            peaks.append(0.0 if row is None else row[2])
+        if not rows:
+            return rows, steps, None
+        return rows, steps, Batch(np.array(xs), np.array(states), np.array(times),
+                                  np.array(pens), np.array(peaks))
+
+    def gradient(self, x: np.ndarray, radius: float | None = None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """Forward differences of f and c at ``x``: (n,), (m, n), with the step
+        :meth:`fd_step` gives for ``radius``."""
+        t0 = time.perf_counter()
+        x = np.asarray(x, dtype=np.float64)
+        nominal = self.evaluate(x)
+        f0 = -nominal.outcome.objective
+        c0 = self.constraints(nominal.outcome)
+        rows, steps_sign, batch = self._perturbations(x, nominal, self.fd_step(radius))
         g = np.zeros(self.n)
         A = np.zeros((self.m, self.n))
         stats = GradientStats(skipped=self.n - len(rows))
-        if rows:
-            batch = Batch(np.array(xs), np.array(states), np.array(times), np.array(pens),
-                          np.array(peaks))
+        if batch is not None:
+            dt = self.problem.model.options.timestep
             t = time.perf_counter()
             evs = self.evaluator.evaluate(self.spec, batch)
             self.sim_wall_s += time.perf_counter() - t
             self.sims += len(rows)
             stats.sims = len(rows)
-            for i, step, t_start, ev in zip(rows, steps_sign, times, evs, strict=True):
+            assert batch.start_times is not None
+            for i, step, t_start, ev in zip(rows, steps_sign, batch.start_times, evs,
+                                            strict=True):
                 out = ev.outcome
                 stats.steps += out.steps
                 stats.steps_from_zero += out.steps + round(t_start / dt)

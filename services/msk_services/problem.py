@@ -101,7 +101,8 @@ class JumpProblem:
         elif g.kind == "values":
             v = np.asarray(g.values, dtype=np.float64)
             base = np.concatenate([v, v], axis=1) if v.shape[1] == 27 else v
-        return np.clip(self.unknowns_of(base), 0.0, 1.0)
+        x0: np.ndarray = np.clip(self.unknowns_of(base), 0.0, 1.0)
+        return x0
 
     def outcome(self, r: SimResult) -> Outcome:
         """Objective and summary of a simulation (its penalty integral and peak

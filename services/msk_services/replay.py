@@ -92,7 +92,8 @@ def replay_json(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], *,
     idx = _every(t.size, step)
 
     def pick(name: str) -> np.ndarray:
-        return np.asarray(arrays[name])[idx]
+        out: np.ndarray = np.asarray(arrays[name])[idx]
+        return out
 
     muscles: list[str] = list(meta["muscles"])
     right = [i for i, m in enumerate(muscles) if m.endswith("_r")]

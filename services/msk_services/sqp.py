@@ -224,6 +224,58 @@ def _bfgs(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
     return B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / sr
 
 
+def _predicted_decrease(state: SQPState, p: np.ndarray, mu: float) -> float:
+    """The decrease of the L1 merit the quadratic model predicts for step ``p``."""
+    lin_c = state.c + state.A @ p if state.c.size else state.c
+    return -(float(state.g @ p) + 0.5 * float(p @ state.B @ p)) + mu * (
+        _violation(state.c) - _violation(lin_c))
+
+
+def _accept(oracle: Oracle, state: SQPState, x_new: np.ndarray, f_new: float,
+            c_new: np.ndarray, *, step: float, radius: float, rho: float, lb: np.ndarray,
+            ub: np.ndarray, options: SQPOptions, t0: float) -> SQPState:
+    """Take the step to ``x_new``: the new radius, the gradient there, the BFGS update,
+    the history entry and the convergence test."""
+    if rho > 0.75 and step > 0.9 * radius:
+        radius = min(2.0 * radius, options.max_trust_radius)
+    elif rho < 0.25:
+        radius *= 0.5
+    t_grad = time.perf_counter()
+    g_new, A_new = oracle.gradient(x_new, radius)
+    state.grad_radius = radius
+    grad_s = time.perf_counter() - t_grad
+    state.B = _bfgs(state.B, x_new - state.x, g_new - state.g)
+    df = state.f - float(f_new)
+    state.x, state.f, state.c, state.g, state.A = (x_new, float(f_new),
+                                                   np.asarray(c_new), g_new, A_new)
+    state.radius = radius
+    state.iteration += 1
+    state.history.append({
+        "iteration": state.iteration, "objective": -state.f, "f": state.f,
+        "decrease": df, "step_norm": step, "trust_radius": radius, "rho": rho,
+        "violation": _violation(state.c),
+        "projected_gradient": projected_gradient(state.x, state.g, lb, ub),
+        "gradient_s": grad_s, "wall_s": time.perf_counter() - t0})
+    _check_convergence(state, lb, ub, options)
+    return state
+
+
+def _no_step(state: SQPState, radius: float, restarts: int, lb: np.ndarray, ub: np.ndarray,
+             options: SQPOptions) -> SQPState:
+    """End the solve where no step was acceptable: converged if the point is stationary,
+    else stalled."""
+    state.radius = radius
+    pg = kkt_residual(state, lb, ub)
+    stationary = pg <= options.stationary_pg and _violation(state.c) <= 1e-8
+    state.status = Status.CONVERGED if stationary else Status.STALLED
+    state.message = (f"no acceptable step above the trust radius floor {options.xtol:g} after "
+                     f"{restarts} quasi-Newton restarts in iteration {state.iteration + 1} "
+                     f"(projected gradient {pg:.3g})" +
+                     (": converged to within the step tolerance" if stationary else
+                      ": stalled away from a stationary point"))
+    return state
+
+
 def iterate(oracle: Oracle, state: SQPState, lb: np.ndarray, ub: np.ndarray,
             options: SQPOptions) -> SQPState:
     """One SQP iteration from ``state``; returns the new state (status set when done)."""
@@ -254,49 +306,17 @@ def iterate(oracle: Oracle, state: SQPState, lb: np.ndarray, ub: np.ndarray,
         if p is None or not np.any(p):
             radius *= 0.25
             continue
-        lin_c = state.c + state.A @ p if state.c.size else state.c
-        pred = -(float(state.g @ p) + 0.5 * float(p @ state.B @ p)) + mu * (
-            _violation(state.c) - _violation(lin_c))
+        pred = _predicted_decrease(state, p, mu)
         x_new = np.clip(state.x + p, lb, ub)
         f_new, c_new = oracle.value(x_new)
         state.evaluations += 1
         actual = merit0 - (f_new + mu * _violation(np.asarray(c_new)))
         rho = actual / pred if pred > 0 else -np.inf
-        step = float(np.max(np.abs(p)))
         if np.isfinite(f_new) and rho >= 0.1:
-            if rho > 0.75 and step > 0.9 * radius:
-                radius = min(2.0 * radius, options.max_trust_radius)
-            elif rho < 0.25:
-                radius *= 0.5
-            t_grad = time.perf_counter()
-            g_new, A_new = oracle.gradient(x_new, radius)
-            state.grad_radius = radius
-            grad_s = time.perf_counter() - t_grad
-            state.B = _bfgs(state.B, x_new - state.x, g_new - state.g)
-            df = state.f - float(f_new)
-            state.x, state.f, state.c, state.g, state.A = (x_new, float(f_new),
-                                                           np.asarray(c_new), g_new, A_new)
-            state.radius = radius
-            state.iteration += 1
-            state.history.append({
-                "iteration": state.iteration, "objective": -state.f, "f": state.f,
-                "decrease": df, "step_norm": step, "trust_radius": radius, "rho": rho,
-                "violation": _violation(state.c),
-                "projected_gradient": projected_gradient(state.x, state.g, lb, ub),
-                "gradient_s": grad_s, "wall_s": time.perf_counter() - t0})
-            _check_convergence(state, lb, ub, options)
-            return state
+            return _accept(oracle, state, x_new, f_new, c_new, step=float(np.max(np.abs(p))),
+                           radius=radius, rho=rho, lb=lb, ub=ub, options=options, t0=t0)
         radius *= 0.25 if rho < 0.0 or not np.isfinite(f_new) else 0.5
-    state.radius = radius
-    pg = kkt_residual(state, lb, ub)
-    stationary = pg <= options.stationary_pg and _violation(state.c) <= 1e-8
-    state.status = Status.CONVERGED if stationary else Status.STALLED
-    state.message = (f"no acceptable step above the trust radius floor {options.xtol:g} after "
-                     f"{restarts} quasi-Newton restarts in iteration {state.iteration + 1} "
-                     f"(projected gradient {pg:.3g})" +
-                     (": converged to within the step tolerance" if stationary else
-                      ": stalled away from a stationary point"))
-    return state
+    return _no_step(state, radius, restarts, lb, ub, options)
 
 
 def _check_convergence(state: SQPState, lb: np.ndarray, ub: np.ndarray,

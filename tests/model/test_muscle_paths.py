@@ -38,6 +38,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from msk_model import muscles
 from msk_model.mjcf import build_mjcf
 from msk_model.skeleton import coordinate_names
 
@@ -102,8 +103,6 @@ def length_and_arms(m: mujoco.MjModel, d: mujoco.MjData, tendon: str, deg: dict[
     return length, arms
 
 
-
-
 @cache
 def comparison() -> dict[str, dict[str, Any]]:
     """Per actuator: RMS moment-arm and length differences (m), worst cases, sample count."""
@@ -136,15 +135,22 @@ def comparison() -> dict[str, dict[str, Any]]:
     return out
 
 
-def test_print_agreement_table() -> None:
-    """Print the per-muscle table (visible with ``pytest -s``)."""
+def test_the_agreement_table_covers_every_actuator() -> None:
+    """The comparison covers each of Table III's 27 actuators, every one with a tolerance,
+    and its per-coordinate figures make up its overall RMS (each coordinate is sampled at
+    every grid point). The table prints with ``pytest -s``."""
     rows = comparison()
+    assert set(rows) == set(TOLERANCE_MM) == set(muscles.ACTUATORS)
     print("\nactuator  RMS arm [mm]  max arm [mm]  RMS len [mm]  mean len [mm]  per coord RMS arm")
     for act, r in rows.items():
         pc = " ".join(f"{c.removesuffix('_r').replace('_angle', '')}={v * 1e3:.1f}"
                       for c, v in r["per_coord"].items())
         print(f"{act:8s} {r['rms_arm'] * 1e3:10.1f} {r['max_arm'] * 1e3:13.1f} "
               f"{r['rms_len'] * 1e3:13.1f} {r['mean_len'] * 1e3:13.1f}   {pc}")
+        per = np.array(list(r["per_coord"].values()))
+        assert per.size > 0 and np.all(np.isfinite(per)), act
+        assert r["rms_arm"] == pytest.approx(float(np.sqrt(np.mean(per**2))), rel=1e-9), act
+        assert r["rms_arm"] <= r["max_arm"] and abs(r["mean_len"]) <= r["rms_len"] + 1e-15, act
 
 
 @pytest.mark.parametrize("act", list(json.loads(REF_PATH.read_text())["actuators"]))
