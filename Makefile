@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install browser run test lint typecheck contracts unit bench validate clean
+.PHONY: install browser run test test-fast lint typecheck contracts unit unit-fast bench validate clean
 
 install: $(STAMP)
 
@@ -27,6 +27,7 @@ run: install
 
 lint: install
 	$(VENV)/bin/ruff check model services worker api web cli tests tools $(wildcard benchmarks)
+	$(PY) tools/size_report.py --check --top 0
 
 typecheck: install
 	$(VENV)/bin/mypy
@@ -38,6 +39,14 @@ unit: install browser
 	$(VENV)/bin/pytest -q
 
 test: lint typecheck contracts unit
+
+# The loop while working (under 2 minutes on 2 cores): the checks, then the model,
+# services and worker unit tests that are not marked slow. Needs no broker or browser.
+FAST_TESTS := tests/model tests/services tests/worker/test_units.py
+unit-fast: install
+	$(VENV)/bin/pytest -q -m "not slow" $(FAST_TESTS)
+
+test-fast: lint typecheck contracts unit-fast
 
 bench: install
 	$(VENV)/bin/msk bench sim --json

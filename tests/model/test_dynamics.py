@@ -36,6 +36,7 @@ def test_left_axes_are_mirrored_so_positive_means_the_same_motion(model: JumpMod
     assert abs(kr[2]) < 0.0935  # adduction brings the knee toward the midline
 
 
+@pytest.mark.slow
 def test_equilibrium_squat_stays_at_rest(model: JumpModel) -> None:
     """Excitations equal to the equilibrium activations hold the squat: the pelvis
     moves less than 1 mm in 0.2 s."""
@@ -218,6 +219,7 @@ def test_slack_lengths_are_table_iii_unless_incompatible_with_the_path(
             assert lst == pytest.approx(muscles.params(name).lst, abs=1e-12), name
 
 
+@pytest.mark.slow
 def test_bounded_step_to_step_oscillation_is_reported_as_divergence() -> None:
     """With the ground dampers explicit, past the toes' stability limit the motion
     chatters without going non-finite; the run must still say it diverged, and name

@@ -54,6 +54,7 @@ def case(model: JumpModel) -> dict[str, Any]:
     return {"state0": state0, "exc": exc, "ref": ref, "runs": runs, "errs": errs}
 
 
+@pytest.mark.slow
 def test_the_feet_stay_planted_so_fixed_anchors_are_exact(case: dict[str, Any]) -> None:
     """The reference holds the spring anchors fixed; that is the model's own ground as
     long as no loaded spring reaches the friction limit, and none does."""
@@ -62,6 +63,7 @@ def test_the_feet_stay_planted_so_fixed_anchors_are_exact(case: dict[str, Any]) 
         assert r.anchor_drift_mm < 1e-6
 
 
+@pytest.mark.slow
 def test_the_case_is_a_real_push(case: dict[str, Any], model: JumpModel) -> None:
     ref = case["ref"]
     nm = model.nmuscle
@@ -71,6 +73,7 @@ def test_the_case_is_a_real_push(case: dict[str, Any], model: JumpModel) -> None
     assert ref.x[-1, -nm + pect] > 50.0  # the 1 mm tendon carries load
 
 
+@pytest.mark.slow
 def test_default_timestep_matches_the_reference(case: dict[str, Any], model: JumpModel
                                                 ) -> None:
     run = case["runs"][1.0]
@@ -88,6 +91,7 @@ def test_default_timestep_matches_the_reference(case: dict[str, Any], model: Jum
     assert np.max(e["activation"]) < 2e-3
 
 
+@pytest.mark.slow
 def test_errors_halve_with_the_timestep(case: dict[str, Any]) -> None:
     """First order, as semi-implicit Euler with linearly implicit force and implicit
     activation updates should be: no error that does not shrink with dt."""
@@ -116,6 +120,7 @@ def test_default_timestep_resolves_the_toe_ground_damping(model: JumpModel, post
         assert e["most_negative_eig"] < -1.0, e  # why the dampers must be implicit
 
 
+@pytest.mark.slow
 def test_explicit_force_update_cannot_carry_the_stiff_tendon(case: dict[str, Any],
                                                              model: JumpModel) -> None:
     """Why the force update is linearly implicit: explicitly, PECT (dF/dF ~ -1e6 /s)

@@ -43,8 +43,13 @@ rb = _bench()
 
 
 MTP_STIFFNESS = sorted({0.0, ModelOptions().mtp_stiffness, 200.0})  # N m/rad
+# the default stiffness in the fast loop, the others only in the full suite
+MTP_STIFFNESS_FAST_DEFAULT = [s if s == ModelOptions().mtp_stiffness
+                              else pytest.param(s, marks=pytest.mark.slow)
+                              for s in MTP_STIFFNESS]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mtp_stiffness", MTP_STIFFNESS)
 def test_random_excitations_never_diverge(mtp_stiffness: float) -> None:
     """100 random patterns, batch runs to lift-off or 0.6 s on 2 threads (~4 s per 100 on an
@@ -57,7 +62,7 @@ def test_random_excitations_never_diverge(mtp_stiffness: float) -> None:
     assert diverged == []
 
 
-@pytest.mark.parametrize("mtp_stiffness", MTP_STIFFNESS)
+@pytest.mark.parametrize("mtp_stiffness", MTP_STIFFNESS_FAST_DEFAULT)
 def test_the_landing_of_a_jump_is_resolved(mtp_stiffness: float) -> None:
     """The extensor-burst jump followed through its landing (~0.75 s, ~5 kN): no
     divergence, and the same landing at half the step (measured within 1.5 % and 3 mm)."""

@@ -22,6 +22,9 @@ from msk_services.spec import OptimizerSpec, ProblemSpec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.sqp import SQPState
 
+pytestmark = pytest.mark.slow  # every test runs whole jobs (tests/services/test_solution.py
+# runs the solution object they rely on in the fast loop)
+
 
 def tiny(max_iterations: int) -> ProblemSpec:
     return ProblemSpec(name="tiny", nodes=2, node_spacing_s=0.15, time_limit_s=0.45,

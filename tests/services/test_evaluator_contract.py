@@ -35,7 +35,8 @@ IMPLEMENTATIONS = {
 }
 
 
-@pytest.fixture(params=list(IMPLEMENTATIONS), scope="module")
+@pytest.fixture(params=[pytest.param(k, marks=pytest.mark.slow) if k.startswith("celery")
+                        else k for k in IMPLEMENTATIONS], scope="module")
 def evaluator(request: pytest.FixtureRequest) -> Iterator[Evaluator]:
     ev = IMPLEMENTATIONS[request.param]()
     yield ev

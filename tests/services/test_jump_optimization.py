@@ -20,6 +20,7 @@ def evaluator() -> LocalEvaluator:
     return LocalEvaluator(2)
 
 
+@pytest.mark.slow
 def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec,
                                                          evaluator: LocalEvaluator) -> None:
     """Starting each perturbation at its node changes nothing but the cost."""
@@ -34,6 +35,7 @@ def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec
     assert fast.stats.node_start_saving > 0.1
 
 
+@pytest.mark.slow
 def test_forward_differences_agree_with_central_differences(small_spec: ProblemSpec,
                                                             evaluator: LocalEvaluator) -> None:
     """On the components that matter (the largest), forward differences at the
@@ -58,6 +60,7 @@ def test_forward_differences_agree_with_central_differences(small_spec: ProblemS
         assert g[i] == pytest.approx(central, rel=0.25, abs=2e-4), i
 
 
+@pytest.mark.slow
 def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
                                               evaluator: LocalEvaluator, tmp_path: Path) -> None:
     heights: list[float] = []
@@ -71,6 +74,7 @@ def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
     assert (tmp_path / "state.npz").exists() and (tmp_path / "spec.json").exists()
 
 
+@pytest.mark.slow
 def test_resume_after_interruption_is_bit_for_bit(small_spec: ProblemSpec,
                                                   evaluator: LocalEvaluator,
                                                   tmp_path: Path) -> None:
@@ -85,6 +89,7 @@ def test_resume_after_interruption_is_bit_for_bit(small_spec: ProblemSpec,
     assert np.array_equal(a.B, b.B) and np.array_equal(a.g, b.g)
 
 
+@pytest.mark.slow
 def test_iterates_are_identical_on_any_evaluator(small_spec: ProblemSpec, tmp_path: Path
                                                  ) -> None:
     spec = small_spec.model_copy(update={"optimizer": small_spec.optimizer.model_copy(
@@ -94,6 +99,7 @@ def test_iterates_are_identical_on_any_evaluator(small_spec: ProblemSpec, tmp_pa
     assert np.array_equal(a.x, b.x) and a.f == b.f
 
 
+@pytest.mark.slow
 def test_a_solve_that_stalls_before_its_first_step_ends_cleanly(
         small_spec: ProblemSpec, evaluator: LocalEvaluator, tmp_path: Path,
         monkeypatch: pytest.MonkeyPatch) -> None:

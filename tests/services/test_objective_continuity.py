@@ -61,6 +61,7 @@ def assert_explained_by_the_step(dj: np.ndarray) -> None:
             assert abs(d) <= 5.0 * slope * h + 1e-6, (h, d, slope, row)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(VARIANTS))
 def test_continuous_from_the_initial_guess(name: str) -> None:
     spec = variant(name)
@@ -68,7 +69,8 @@ def test_continuous_from_the_initial_guess(name: str) -> None:
     assert_explained_by_the_step(changes(spec, x0, seed=1))
 
 
-@pytest.mark.parametrize("name", list(VARIANTS))
+@pytest.mark.parametrize("name", [n if n == "paper" else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in VARIANTS])
 def test_continuous_from_the_optimum(name: str) -> None:
     spec = variant(name)
     assert_explained_by_the_step(changes(spec, optimum(JumpProblem(spec)), seed=2))

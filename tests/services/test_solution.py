@@ -1,0 +1,65 @@
+"""solve() returns the solution; writing it is a separate step (a one-iteration solve of a
+two-node problem, fast enough for the quick loop)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from msk_model import objective
+from msk_services.evaluators import LocalEvaluator
+from msk_services.results import EXPORTS
+from msk_services.solve import JumpSolution, RunDirError, solve
+from msk_services.spec import OptimizerSpec, ProblemSpec
+from msk_services.sqp import Status
+
+SPEC = ProblemSpec(name="two-nodes", nodes=2, node_spacing_s=0.15, time_limit_s=0.3,
+                   optimizer=OptimizerSpec(max_iterations=1))
+
+
+@pytest.fixture(scope="module")
+def solution() -> JumpSolution:
+    ev = LocalEvaluator(2)
+    try:
+        return solve(SPEC, ev)
+    finally:
+        ev.close()
+
+
+def test_a_solve_without_a_run_directory_writes_nothing(solution: JumpSolution,
+                                                        tmp_path: Path) -> None:
+    assert solution.status is Status.ITERATION_LIMIT and solution.iterations == 1
+    assert solution.x.shape == (SPEC.n_unknowns,) and np.all((solution.x >= 0) & (solution.x <= 1))
+    assert solution.sims > SPEC.n_unknowns and solution.wall_s > 0
+    with pytest.raises(RunDirError):
+        solve(SPEC, LocalEvaluator(1), resume=True)
+
+
+def test_the_solution_holds_the_recorded_jump_and_its_numbers(solution: JumpSolution) -> None:
+    traj = solution.trajectory
+    assert solution.node_excitations.shape == (SPEC.nodes, 54)
+    assert traj.time[0] == 0.0 and traj.time[-1] == pytest.approx(SPEC.time_limit_s, abs=1e-3)
+    standing = solution.standing_com_height_m
+    assert solution.outcome.jump_height_m == objective.jump_height(traj.result, standing)
+    assert solution.metrics["jump_height_m"] == solution.outcome.jump_height_m
+    assert tuple(solution.exports) == EXPORTS
+    summary = solution.summary()
+    assert summary["status"] == "iteration_limit" and summary["iterations"] == 1
+    assert summary["objective"] == -solution.f and summary["sims"] == solution.sims
+    assert summary["sim_status"] == traj.result.status.value
+    assert json.loads(json.dumps(summary)) == pytest.approx(summary, nan_ok=True)
+
+
+def test_write_puts_result_json_and_the_exports_in_the_folder(solution: JumpSolution,
+                                                             tmp_path: Path) -> None:
+    path = solution.write(tmp_path, report=False)
+    assert path == tmp_path / "result.json"
+    assert json.loads(path.read_text()) == pytest.approx(solution.summary(), nan_ok=True)
+    for name in EXPORTS:
+        assert (tmp_path / name).read_text() == solution.exports[name], name
+    history = json.loads((tmp_path / "history.json").read_text())
+    assert [h["iteration"] for h in history] == [1]
+    assert not (tmp_path / "report.html").exists() and not (tmp_path / "state.npz").exists()
