@@ -1,6 +1,6 @@
 """Forward simulation: one trajectory with everything recorded, or a batch.
 
-Both run entirely in the compiled core (``csrc/msk_core.c``): excitations are
+Both run entirely in the compiled core (``csrc/msk_rollout.c``): excitations are
 given as control nodes and linearly interpolated in C, the run stops at
 lift-off or at the time limit, and divergence is detected there.
 """
