@@ -9,8 +9,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from msk_cli.export_cmd import add_export_parser
 
 
@@ -39,6 +37,7 @@ def cmd_model_info(args: argparse.Namespace) -> int:
 
 
 def cmd_model_equilibrium(args: argparse.Namespace) -> int:
+    from msk_model.kinematics import com_height
     from msk_model.posture import TABLE_IV, equilibrium, standing_com_height
 
     model = _model(args)
@@ -56,7 +55,7 @@ def cmd_model_equilibrium(args: argparse.Namespace) -> int:
         "pose_cost_eq12": eq.pose_cost,
         "table_iv": {c: TABLE_IV[c[:-2] if c[-2:] in ("_r", "_l") else c]
                      for c in model.coordinates},
-        "com_height_m": float(_com_height(model, eq.qpos)),
+        "com_height_m": com_height(model, eq.qpos),
         "standing_com_height_m": standing_com_height(model),
     }
     _emit(out, args.json)
@@ -90,17 +89,8 @@ def cmd_model_strength(args: argparse.Namespace) -> int:
     return 0
 
 
-def _com_height(model: Any, qpos: np.ndarray) -> float:
-    import mujoco
-
-    d = mujoco.MjData(model.mj)
-    d.qpos[:] = qpos
-    mujoco.mj_kinematics(model.mj, d)
-    mujoco.mj_comPos(model.mj, d)
-    return float(d.subtree_com[1][1])
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
+    from msk_model import objective
     from msk_model.io import read_excitations, write_trajectory_csv
     from msk_model.posture import equilibrium, standing_com_height
     from msk_model.simulate import timed
@@ -116,11 +106,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "status": res.status.value,
         "message": res.message,
         "liftoff_time_s": res.liftoff_time,
-        "jump_height_m": res.score_height() - standing_com_height(model),
+        "jump_height_m": objective.jump_height(res, standing_com_height(model)),
         "score_com_height_m": res.score_height(),
-        "penalty_eq11": 0.001 * res.penalty_integral,
-        "objective_m": res.score_height() - standing_com_height(model)
-        - 0.001 * res.penalty_integral,
+        "penalty_eq11": objective.ligament_penalty(res),
+        "objective_m": objective.objective(res, standing_com_height(model)),
         "peak_vgrf_n": res.peak_vgrf,
         "clear_time_s": res.clear_time,
         "relanded": res.relanded,
@@ -173,11 +162,10 @@ def _worker_settings(args: argparse.Namespace, **overrides: Any) -> Any:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     import signal
-    import time
 
     from tqdm import tqdm
 
-    from msk_services.solve import finish, solve
+    from msk_services.solve import solve
     from msk_services.spec import load_spec
 
     spec = load_spec(Path(args.spec))
@@ -206,10 +194,9 @@ def cmd_solve(args: argparse.Namespace) -> int:
         bar.refresh()
         return stop["requested"]
 
-    t0 = time.perf_counter()
     try:
-        result, oracle = solve(spec, evaluator, outdir, resume=args.resume,
-                               max_iterations=max_iter, on_progress=on_progress)
+        solution = solve(spec, evaluator, outdir, resume=args.resume,
+                         max_iterations=max_iter, on_progress=on_progress)
     except KeyboardInterrupt:
         bar.close()
         print(f"msk: interrupted; the last completed iteration is saved in {outdir}; "
@@ -219,12 +206,13 @@ def cmd_solve(args: argparse.Namespace) -> int:
         signal.signal(signal.SIGINT, previous)
         evaluator.close()
     bar.close()
-    summary = finish(spec, oracle, result, outdir, wall_s=time.perf_counter() - t0).summary
+    solution.write(outdir)
+    summary = solution.summary()
     if args.json:
         print(json.dumps(summary, default=float))
     else:
         _emit(summary, False)
-    return 0 if result.status.value in ("converged", "iteration_limit", "cancelled") else 4
+    return 0 if solution.status.value in ("converged", "iteration_limit", "cancelled") else 4
 
 
 def cmd_bench_iteration(args: argparse.Namespace) -> int:

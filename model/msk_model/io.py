@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,16 @@ def read_excitations(path: Path, model: JumpModel) -> Excitations:
     if data.shape[1] != len(header):
         raise ModelError(f"excitations file {path}: rows must have {len(header)} values")
     t = data[:, header.index("time")]
-    values = np.zeros((t.size, model.nmuscle))
+    return Excitations(t, _muscle_columns(path, model, header, data))
+
+
+def _muscle_columns(path: Path, model: JumpModel, header: list[str], data: np.ndarray
+                    ) -> np.ndarray:
+    """The (nrow, 54) excitations of ``data`` in ``model.muscle_names`` order, from all 27
+    actuator columns (both sides alike) or all 54 sided ones."""
+    cols = [h for h in header if h != "time"]
+    known27, known54 = set(muscles.ACTUATORS), set(model.muscle_names)
+    values = np.zeros((data.shape[0], model.nmuscle))
     if set(cols) == known27 and len(cols) == 27:
         for j, name in enumerate(model.muscle_names):
             values[:, j] = data[:, header.index(name[:-2])]
@@ -52,7 +62,7 @@ def read_excitations(path: Path, model: JumpModel) -> Excitations:
             known54 - set(cols))
         raise ModelError(f"excitations file {path}: give all 27 or all 54 muscles; "
                          f"missing {missing}")
-    return Excitations(t, values)
+    return values
 
 
 def trajectory_columns(model: JumpModel) -> list[str]:
@@ -66,17 +76,24 @@ def trajectory_columns(model: JumpModel) -> list[str]:
     return cols
 
 
-def write_trajectory_csv(path: Path, model: JumpModel, tr: Trajectory) -> None:
-    """Write the trajectory: q1..q23 in metres and degrees, then named aliases,
-    per-foot ground forces (N), centre of mass (m, m/s), activations, forces."""
+def trajectory_csv_text(model: JumpModel, tr: Trajectory) -> str:
+    """The trajectory as CSV text, one ``\\n``-terminated line per row: q1..q23 in metres
+    and degrees, then named aliases, per-foot ground forces (N), centre of mass (m, m/s),
+    activations, forces (columns: :func:`trajectory_columns`)."""
     qp = model.to_paper_units(tr.q)
     table = np.column_stack([tr.time, qp, qp, tr.grf_right, tr.grf_left, tr.com, tr.com_vel,
                              tr.activation, tr.force])
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(trajectory_columns(model))
-        for row in table:
-            w.writerow([f"{x:.9g}" for x in row])
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(trajectory_columns(model))
+    for row in table:
+        w.writerow([f"{x:.9g}" for x in row])
+    return buf.getvalue()
+
+
+def write_trajectory_csv(path: Path, model: JumpModel, tr: Trajectory) -> None:
+    """Write :func:`trajectory_csv_text` with the CSV standard's line ends (CRLF)."""
+    Path(path).write_text(trajectory_csv_text(model, tr), newline="\r\n")
 
 
 def finite_or_none(value: Any) -> Any:

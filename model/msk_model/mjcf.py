@@ -15,7 +15,7 @@ from functools import cache
 from importlib import resources
 from typing import Any
 
-from msk_model import ligaments, muscles
+from msk_model import layout, ligaments, muscles
 from msk_model.ground import spring_sites
 from msk_model.options import ModelOptions
 from msk_model.skeleton import (
@@ -28,13 +28,11 @@ from msk_model.skeleton import (
     mirror_point,
 )
 
-MSK_MAGIC = 7357.0
-MSK_VERSION = 1
-NUSERDATA = 20 + 30 + 17 + 1 + 1 + 1 + 1  # must equal MSK_NUSERDATA in csrc/msk_core.h
+NUSERDATA = layout.NUSERDATA
 # userdata flag (MSK_U_STATE_FORCES): 1 makes the core give the ground forces of the state
 # itself (continuous-time equations of motion) instead of those the implicit step applies
-U_STATE_FORCES = NUSERDATA - 1
-MAX_SPRINGS = 10
+U_STATE_FORCES = layout.USERDATA["state_forces"]
+MAX_SPRINGS = layout.MAX_SPRINGS
 GROUND_ACTUATOR = "ground_anchors"
 
 
@@ -107,34 +105,31 @@ def _visual_geoms(body: ET.Element, seg: Segment, side: str | None) -> None:
                       attrib=attrs)
 
 
-def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: ModelOptions,
-                 paths: dict[str, Any]) -> None:
-    name = _sided(seg.name, side if seg.sided else None)
-    pos = _sub(seg.inboard_to_joint, seg.body_to_joint) if seg.inboard else (0.0, 0.0, 0.0)
-    body = ET.SubElement(parent, "body", name=name, pos=_fmt(_side_point(pos, side)))
-    ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{seg.mass:.6g}",
-                  diaginertia=_fmt(seg.inertia))
+def _add_joints(body: ET.Element, seg: Segment, side: str | None,
+                options: ModelOptions) -> None:
+    """The segment's coordinates as joints, with eq. 5's damping and the MTP spring."""
     jpos = _side_point(seg.body_to_joint, side)
     for c in seg.coordinates:
         jname = _sided(c.name, side if seg.sided else None)
         attrs = {"name": jname, "type": c.kind, "pos": _fmt(jpos),
                  "axis": _fmt(_side_axis(c.axis, side)), "limited": "false"}
         if seg.inboard is not None:
-            extra = options.mtp_damping if c.name == "mtp_angle" else 0.0
-            attrs["damping"] = f"{options.damping + extra:.6g}"
+            attrs["damping"] = f"{ligaments.joint_damping(options, c.name):.6g}"
         if c.name == "mtp_angle" and options.mtp_stiffness > 0.0:
             attrs["stiffness"] = f"{options.mtp_stiffness:.6g}"
             attrs["springref"] = "0"
         ET.SubElement(body, "joint", attrib=attrs)
-    _visual_geoms(body, seg, side)
 
-    base = seg.name
+
+def _add_springs_and_cylinders(body: ET.Element, seg: Segment, side: str | None,
+                               paths: dict[str, Any]) -> None:
+    """The segment's ground-spring sites and the muscles' wrapping cylinders on it."""
     for sname, sbody, spos in spring_sites():
-        if sbody == base and side:
+        if sbody == seg.name and side:
             ET.SubElement(body, "site", name=f"spring_{sname}_{side}",
                           pos=_fmt(_side_point(spos, side)), size="0.006", rgba="1 0.3 0.1 1")
     for cname, cyl in paths["cylinders"].items():
-        if cyl["body"] == base:
+        if cyl["body"] == seg.name:
             for sd in ([side] if side else list(SIDES)):
                 ET.SubElement(body, "geom", name=f"wrap_{cname}_{sd}", type="cylinder",
                               pos=_fmt(_side_point(cyl["pos"], sd)),
@@ -142,20 +137,41 @@ def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: Mo
                               size=f"{cyl['radius']:.6g} {cyl['half_length']:.6g}",
                               contype="0", conaffinity="0", group="3", mass="0",
                               rgba="0.5 0.5 0.9 0.3")
+
+
+def _add_path_sites(body: ET.Element, seg: Segment, side: str | None,
+                    paths: dict[str, Any]) -> None:
+    """The muscle path points and wrapping side sites on the segment."""
+    if not (side or not seg.sided):
+        return
+    sides = [side] if side else list(SIDES)
     for mname, mus in paths["muscles"].items():
         for k, pt in enumerate(mus["points"]):
-            if pt["body"] == base and (side or not seg.sided):
-                for sd in ([side] if side else list(SIDES)):
+            if pt["body"] == seg.name:
+                for sd in sides:
                     ET.SubElement(body, "site", name=f"{mname}_{sd}_p{k}",
                                   pos=_fmt(_side_point(pt["pos"], sd)), size="0.004",
                                   group="4")
         for k, wr in enumerate(mus.get("wraps", [])):
             ss = wr.get("sidesite")
-            if ss and ss["body"] == base and (side or not seg.sided):
-                for sd in ([side] if side else list(SIDES)):
+            if ss and ss["body"] == seg.name:
+                for sd in sides:
                     ET.SubElement(body, "site", name=f"{mname}_{sd}_side{k}",
                                   pos=_fmt(_side_point(ss["pos"], sd)), size="0.003",
                                   group="4")
+
+
+def _add_segment(parent: ET.Element, seg: Segment, side: str | None, options: ModelOptions,
+                 paths: dict[str, Any]) -> None:
+    name = _sided(seg.name, side if seg.sided else None)
+    pos = _sub(seg.inboard_to_joint, seg.body_to_joint) if seg.inboard else (0.0, 0.0, 0.0)
+    body = ET.SubElement(parent, "body", name=name, pos=_fmt(_side_point(pos, side)))
+    ET.SubElement(body, "inertial", pos="0 0 0", mass=f"{seg.mass:.6g}",
+                  diaginertia=_fmt(seg.inertia))
+    _add_joints(body, seg, side, options)
+    _visual_geoms(body, seg, side)
+    _add_springs_and_cylinders(body, seg, side, paths)
+    _add_path_sites(body, seg, side, paths)
     for child in _children(seg.name):
         if child.sided and not seg.sided:
             for sd in SIDES:
@@ -184,15 +200,27 @@ def _tendons(root: ET.Element, paths: dict[str, Any]) -> None:
 
 def _core_numeric(options: ModelOptions, nmuscle: int, site_ids: list[int],
                   lig_dofs: list[tuple[int, ligaments.LigamentCurve]]) -> list[float]:
+    """The ``msk_core`` numeric: the sections of ``layout.NUMERIC_SECTIONS`` in order,
+    then one ``layout.LIGAMENT_ROW`` per ligament."""
     g = options.ground
     c = options.curves
-    data = [MSK_MAGIC, MSK_VERSION, nmuscle, 0, nmuscle, len(site_ids), len(lig_dofs)]
-    data += [g.a, g.b, g.y0, g.cy, g.g0, g.ga, g.gb, g.kh, g.ch, g.mu]
-    data += [c.fl_width, c.fpe_k, c.fpe_e0, c.fv_a, c.fv_eccentric, c.fv_c]
-    data += [options.exp_clamp, options.liftoff_force,
-             1.0 if options.implicit_ground_damping else 0.0, options.clear_force,
-             1.0 if options.ground_can_pull else 0.0]
-    data += [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids))
+    sections: dict[str, list[float]] = {
+        "magic": [layout.MAGIC], "version": [layout.VERSION], "nmuscle": [nmuscle],
+        "muscle0": [0], "groundact": [nmuscle], "nspring": [len(site_ids)],
+        "nlig": [len(lig_dofs)],
+        "ground": [g.a, g.b, g.y0, g.cy, g.g0, g.ga, g.gb, g.kh, g.ch, g.mu],
+        "curves": [c.fl_width, c.fpe_k, c.fpe_e0, c.fv_a, c.fv_eccentric, c.fv_c],
+        "exp_clamp": [options.exp_clamp], "liftoff_fy": [options.liftoff_force],
+        "implicit_ground": [1.0 if options.implicit_ground_damping else 0.0],
+        "clear_fy": [options.clear_force],
+        "ground_pull": [1.0 if options.ground_can_pull else 0.0],
+        "sites": [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids)),
+    }
+    data: list[float] = []
+    for name, size in layout.NUMERIC_SECTIONS:
+        if len(sections[name]) != size:
+            raise ValueError(f"msk_core numeric: section {name} needs {size} values")
+        data += sections[name]
     for dof, cur in lig_dofs:
         data += [float(dof), cur.k1, cur.k2, cur.k3, cur.k4, cur.theta1, cur.theta2]
     return data
@@ -234,9 +262,11 @@ def build_mjcf(options: ModelOptions | None = None, *, paths: dict[str, Any] | N
             continue
         f0 = p.f0 * options.strength_scale.get(base, 1.0) * (
             muscles.CALIBRATION.get(base, 1.0) if options.calibrated_strength else 1.0)
-        dynprm = [f0, p.l0, p.lst, math.radians(p.pennation_deg), options.vmax_per_l0 * p.l0,
-                  options.tau_rise, options.tau_fall, options.tendon_strain_at_f0, options.a_min,
-                  1.0 if options.implicit_force else 0.0]
+        prm = {"f0": f0, "l0": p.l0, "lst": p.lst, "pennation": math.radians(p.pennation_deg),
+               "vmax": options.vmax_per_l0 * p.l0, "tau_rise": options.tau_rise,
+               "tau_fall": options.tau_fall, "tendon_strain": options.tendon_strain_at_f0,
+               "a_min": options.a_min, "implicit": 1.0 if options.implicit_force else 0.0}
+        dynprm = [prm[k] for k in layout.DYNPRM]
         ET.SubElement(act, "general", name=name, tendon=name, dyntype="user", actdim="2",
                       gaintype="fixed", gainprm="-1" if options.muscles else "0",
                       biastype="none", ctrlrange="0 1", dynprm=_fmt(dynprm))
@@ -274,7 +304,7 @@ def finalize_numeric(xml: str, site_ids: list[int], options: ModelOptions,
         if act is None:
             raise ValueError(f"no muscle actuator {name!r}")
         prm = [float(x) for x in act.get("dynprm", "").split()]
-        prm[2] = lst
+        prm[layout.DYNPRM_INDEX["lst"]] = lst
         act.set("dynprm", _fmt(prm))
     num = root.find("custom/numeric[@name='msk_core']")
     if num is None:

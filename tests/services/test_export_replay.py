@@ -10,7 +10,7 @@ import pytest
 
 from msk_model import JumpModel
 from msk_model.export import export_model
-from msk_services.outputs import write_mot
+from msk_services.results import write_mot
 from tests.jump_replay import paper_jump
 
 osim = pytest.importorskip("opensim")

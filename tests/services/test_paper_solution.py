@@ -13,8 +13,8 @@ import pytest
 
 from msk_model.io import read_excitations
 from msk_model.simulate import simulate
-from msk_services.outputs import jump_metrics
 from msk_services.problem import JumpProblem
+from msk_services.results import jump_metrics
 from msk_services.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[2]
