@@ -222,10 +222,22 @@ def _muscle_forces(model: JumpModel, q: np.ndarray, torques: np.ndarray
                                  "jac": lambda f: A / 100.0}],
                    bounds=list(zip(lo, hi, strict=True)),
                    options={"ftol": 1e-15, "maxiter": 1000})
-    forces = np.clip(res.x, lo, hi)
+    forces = _mirror_average(model, q, np.clip(res.x, lo, hi))
     acts = np.array([_activation_for(lib, mjp, i, forces[i], lmt[i], amin) for i in range(nm)])
     forces = np.array([lib.msk_isometric_force(mjp, i, acts[i], lmt[i]) for i in range(nm)])
     return forces, acts
+
+
+def _mirror_average(model: JumpModel, q: np.ndarray, forces: np.ndarray) -> np.ndarray:
+    """Eq. 14 is strictly convex, so in a mirror-symmetric pose its one optimum is symmetric;
+    SLSQP stops up to ~1e-5 off it, which would make left and right differ. The average of
+    the forces and their mirror image is feasible (bounds and torques are symmetric) and no
+    costlier, so it is returned; in an asymmetric pose the forces are returned as they are."""
+    if not np.array_equal(q[9:16], q[16:23]) or np.any(q[[2, 3, 4, 7, 8]] != 0.0):
+        return forces
+    names = model.muscle_names
+    mirror = [names.index(n[:-2] + ("_l" if n.endswith("_r") else "_r")) for n in names]
+    return 0.5 * (forces + forces[mirror])
 
 
 def _activation_for(lib: object, mjp: int, i: int, force: float, lmt: float, amin: float

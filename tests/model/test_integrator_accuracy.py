@@ -114,7 +114,8 @@ def test_default_timestep_resolves_the_toe_ground_damping(model: JumpModel, post
     s = ia.stability(model.options, ia.settled(model.options, state, u), u)
     assert s["most_negative_eig"] > -0.5, s  # step-to-step sign flips decay fast
     if posture == "squat":  # where the toes carry load, explicit dampers would flip
-        explicit = replace(model.options, implicit_ground_damping=False)
+        # (for a toe without the forefoot's own damping, 0018, which damps the mode too)
+        explicit = replace(model.options, implicit_ground_damping=False, mtp_damping=0.0)
         load_model(explicit)
         e = ia.stability(explicit, ia.settled(explicit, state, u), u)
         assert e["most_negative_eig"] < -1.0, e  # why the dampers must be implicit

@@ -11,7 +11,7 @@ from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import BatchSimulator, Excitations, G, SimStatus, simulate
 
 EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
-T_LATE = 0.27  # after this burst's lift-off (0.264 s), 7 ms before its feet clear (0.277 s)
+T_LATE = 0.283  # after this burst's lift-off (0.278 s), 7 ms before its feet clear (0.290 s)
 
 
 def push_off(model: JumpModel, late: tuple[str, ...] = (), side: str = "_r") -> Excitations:
