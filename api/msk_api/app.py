@@ -4,8 +4,9 @@ Routes are those of docs/api.md. Store calls are synchronous, so plain ``def``
 routes run on the thread pool; the event stream is asynchronous and shares one
 poll per job among its listeners (``msk_api.events``). Errors: 422 names the
 field, 404 an unknown job, 409 a state change that is not allowed, 401 a
-missing token, 413 a body over the limit, 429 a full queue; bad input never
-gives a 500.
+missing token, 403 a cross-site write to a tokenless server, 400 a foreign
+``Host``, 413 a body over the limit, 429 a full queue; bad input never gives a
+500 (docs/decisions/0023, 0024).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
+import re
 import threading
 from collections import OrderedDict
 from collections.abc import AsyncIterator, Callable, Hashable
@@ -20,14 +22,20 @@ from contextlib import asynccontextmanager
 from typing import Annotated, Any, Protocol
 
 import numpy as np
-from fastapi import Depends, FastAPI, Header, HTTPException, Path, Query, Request, status
+from fastapi import Depends, FastAPI, Header, HTTPException, Path, Query, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.middleware.gzip import GZipMiddleware
 from fastapi.responses import FileResponse, HTMLResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 from sse_starlette.sse import EventSourceResponse
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from msk_api.auth import require_token
+from msk_api.body import BodyLimit
+from msk_api.errors import http_error, validation_error
 from msk_api.events import EventHub, job_events
+from msk_api.hosts import AllowedHosts, default_hosts
+from msk_api.origin import CrossSiteWrites
 from msk_api.runner import EmbeddedRunner
 from msk_api.schemas import (
     ExampleList,
@@ -50,9 +58,16 @@ from msk_api.settings import ApiSettings
 from msk_model.io import finite_or_none
 from msk_model.muscles import ACTUATORS
 from msk_model.skeleton import coordinate_names
-from msk_services.jobs import Job, JobError, JobStateError, JobStatus, UnknownJobError
+from msk_services.jobs import (
+    Job,
+    JobError,
+    JobStateError,
+    JobStatus,
+    UnknownJobError,
+    delete_job,
+)
 from msk_services.outputs import EXPORTS, comparison_rows
-from msk_services.replay import load_replay, replay_json
+from msk_services.replay import REPLAY_FPS, load_replay, replay_json
 from msk_services.spec import ProblemSpec, examples
 from msk_services.sqlstore import SqlJobStore, UnknownArtifactError
 from msk_web import STATIC_DIR
@@ -61,6 +76,9 @@ log = logging.getLogger(__name__)
 
 VERSION = "0.1.0"
 _MEDIA = {".mot": "text/plain", ".sto": "text/plain", ".csv": "text/csv"}
+MAX_ITERATION = 10_000_000
+"""The largest iteration number a query names (``after``, a path, ``Last-Event-ID``)."""
+_EVENT_ID = re.compile(r"-?[0-9]{1,12}")
 
 
 class WorkerSource(Protocol):
@@ -95,46 +113,6 @@ class LocalWorkers:
                  "processed": processed}]
 
 
-class BodyLimit:
-    """ASGI middleware: a request body over ``limit`` bytes is answered 413 at once."""
-
-    def __init__(self, app: ASGIApp, limit: int) -> None:
-        self.app, self.limit = app, limit
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
-        declared = dict(scope.get("headers") or []).get(b"content-length")
-        if declared is not None and (not declared.isdigit() or int(declared) > self.limit):
-            await _too_large(self.limit)(scope, receive, send)
-            return
-        seen = 0
-
-        async def limited() -> Message:
-            nonlocal seen
-            message = await receive()
-            if message["type"] == "http.request":
-                seen += len(message.get("body", b""))
-                if seen > self.limit:
-                    raise _BodyTooLargeError
-            return message
-
-        try:
-            await self.app(scope, limited, send)
-        except _BodyTooLargeError:
-            await _too_large(self.limit)(scope, receive, send)
-
-
-class _BodyTooLargeError(Exception):
-    pass
-
-
-def _too_large(limit: int) -> JSONResponse:
-    return JSONResponse({"detail": f"request body larger than {limit} bytes"},
-                        status_code=status.HTTP_413_REQUEST_ENTITY_TOO_LARGE)
-
-
 def _budget_errors(spec: ProblemSpec, settings: ApiSettings) -> list[dict[str, Any]]:
     """FastAPI-style 422 entries for a spec over this server's budgets."""
     errors = []
@@ -150,6 +128,14 @@ def _budget_errors(spec: ProblemSpec, settings: ApiSettings) -> list[dict[str, A
                               f"{settings.max_steps_per_simulation}",
                        "type": "budget", "input": spec.time_limit_s})
     return errors
+
+
+def last_event_id(value: str | None) -> int | None:
+    """The iteration a ``Last-Event-ID`` names, or None for one that does not parse
+    (ignored, as the EventSource specification does with unknown ids)."""
+    if value is None or not _EVENT_ID.fullmatch(value.strip()):
+        return None
+    return max(-1, min(int(value.strip()), MAX_ITERATION))
 
 
 def _progress_of(iterations: list[dict[str, Any]]) -> dict[str, Any] | None:
@@ -214,19 +200,20 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
                   description="Predictive simulation of the maximal vertical jump "
                               "(Anderson & Pandy 1999): submit problems, follow the "
                               "optimization, fetch results. docs/api.md in the repository.")
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    # outermost last: the Host check, then cross-site writes, then the body's size
     # trajectories are ~0.4 MB of JSON digits; event streams are excluded by Starlette
     app.add_middleware(GZipMiddleware, minimum_size=1000)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    if settings.api_token is None:
+        app.add_middleware(CrossSiteWrites)
+    app.add_middleware(AllowedHosts, hosts=settings.allowed_hosts
+                       if settings.allowed_hosts is not None
+                       else default_hosts(settings.bind_host))
+    app.add_exception_handler(RequestValidationError, validation_error)
+    app.add_exception_handler(StarletteHTTPException, http_error)
 
-    def authorize(authorization: Annotated[str | None, Header()] = None) -> None:
-        if settings.api_token is None:
-            return
-        if authorization != f"Bearer {settings.api_token}":
-            raise HTTPException(status.HTTP_401_UNAUTHORIZED,
-                                "this server needs 'Authorization: Bearer <MSK_API_TOKEN>'",
-                                headers={"WWW-Authenticate": "Bearer"})
-
-    Auth = Depends(authorize)
+    Auth = Depends(require_token(settings.api_token))
+    run_root = runner.coordinator.run_root if runner is not None else None
 
     @app.exception_handler(UnknownJobError)
     async def _unknown(_r: Request, exc: UnknownJobError) -> JSONResponse:
@@ -312,15 +299,24 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
         return Response(views.get(version, lambda: detail(job).model_dump_json().encode()),
                         media_type="application/json")
 
+    @app.delete("/jobs/{job_id}", status_code=204, dependencies=[Auth], tags=["jobs"],
+                response_class=Response, responses={401: {}, 404: {}, 409: {}})
+    def delete(job_id: str) -> Response:
+        """Delete a job that is neither queued nor running, with its iterations and
+        results (embedded mode: its run directory too)."""
+        delete_job(store, job_id, run_root)
+        return Response(status_code=204)
+
     @app.get("/jobs/{job_id}/iterations", response_model=IterationPage, tags=["jobs"],
              responses={404: {}})
-    def iterations(job_id: str, after: Annotated[int, Query(ge=-1)] = -1) -> IterationPage:
+    def iterations(job_id: str, after: Annotated[int, Query(ge=-1, le=MAX_ITERATION)] = -1
+                   ) -> IterationPage:
         return IterationPage(items=[Iteration(**finite_or_none(r))
                                     for r in store.iterations(job_id, after)])
 
     @app.get("/jobs/{job_id}/iterations/{iteration}", response_model=IterateOut,
              tags=["jobs"], responses={404: {}})
-    def iterate(job_id: str, iteration: Annotated[int, Path(ge=0, le=10_000_000)]
+    def iterate(job_id: str, iteration: Annotated[int, Path(ge=0, le=MAX_ITERATION)]
                 ) -> IterateOut:
         x = store.iterate(job_id, iteration)
         if x is None:
@@ -336,6 +332,9 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
               tags=["jobs"], responses={401: {}, 404: {}, 409: {}})
     def resume(job_id: str, body: ResumeRequest | None = None) -> JobDetail | JSONResponse:
         job = store.get(job_id)
+        if job.status is JobStatus.INVALID:
+            raise JobStateError(job_id, f"job {job_id} is invalid ({job.error}); it can only "
+                                "be deleted")
         spec = job.problem_spec()
         budget = body.max_iterations if body and body.max_iterations else None
         if budget is not None:
@@ -358,7 +357,9 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
         return ResultOut(summary=finite_or_none(summary), comparison=comparison_rows(summary))
 
     @app.get("/jobs/{job_id}/trajectory", tags=["results"], responses={404: {}, 409: {}})
-    def trajectory(job_id: str, fps: Annotated[float, Query(gt=0.0, le=1000.0)] = 100.0
+    def trajectory(job_id: str, fps: Annotated[float, Query(
+            gt=0.0, le=REPLAY_FPS, allow_inf_nan=False,
+            description="frames per second, at most the stored 500")] = 100.0
                    ) -> JSONResponse:
         """The optimal jump for plots and 3D replay (docs/api.md, ``Trajectory``)."""
         job = finished(job_id)
@@ -402,12 +403,15 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
               "description": "status, iteration (id = its number) and end events"},
         404: {}})
     async def events(job_id: str, request: Request,
-                     after: Annotated[int, Query(ge=-1)] = -1,
-                     last_event_id: Annotated[str | None, Header()] = None
+                     after: Annotated[int, Query(ge=-1, le=MAX_ITERATION)] = -1,
+                     last_event_id_header: Annotated[str | None,
+                                                     Header(alias="last-event-id")] = None
                      ) -> EventSourceResponse:
-        """Server-sent events of the job; ``Last-Event-ID`` resumes after that iteration."""
-        if last_event_id is not None and last_event_id.strip().lstrip("-").isdigit():
-            after = max(after, int(last_event_id))
+        """Server-sent events of the job; ``Last-Event-ID`` resumes after that iteration
+        (one that is not an iteration number is ignored)."""
+        resume_after = last_event_id(last_event_id_header)
+        if resume_after is not None:
+            after = max(after, resume_after)
         await asyncio.to_thread(store.get, job_id)  # 404 before the stream starts
 
         def summary(job: Job, its: list[dict[str, Any]]) -> dict[str, Any]:

@@ -19,10 +19,11 @@ class JobSummary(BaseModel):
     finished_at: float | None
     updated_at: float | None
     message: str
+    error: str | None = Field(description="why it failed, or why its record is invalid")
     cancel_requested: bool
     owner: str | None
     iterations_done: int = Field(description="iterations recorded so far")
-    max_iterations: int = Field(description="the job's iteration budget")
+    max_iterations: int = Field(description="the job's iteration budget (0: invalid)")
     n_unknowns: int
     best_jump_height_m: float | None = Field(description="best of the recorded iterations")
     last_objective: float | None
@@ -31,34 +32,41 @@ class JobSummary(BaseModel):
 
     @classmethod
     def of(cls, job: Job, progress: dict[str, Any] | None) -> JobSummary:
-        spec = job.problem_spec()
+        spec = _spec_of(job)
+        budget = spec.optimizer.max_iterations if spec is not None else 0
         p = progress or {}
         done = int(p.get("iterations_done", 0))
         last = int(p.get("last_iteration", 0))
         per_it = p.get("mean_iteration_s")
         eta = None
         if job.status is JobStatus.RUNNING and per_it is not None:
-            eta = max(0, spec.optimizer.max_iterations - last) * float(per_it)
+            eta = max(0, budget - last) * float(per_it)
         return cls(id=job.id, name=job.name, status=job.status, created_at=job.created_at,
                    started_at=job.started_at, finished_at=job.finished_at,
-                   updated_at=job.updated_at, message=job.message,
+                   updated_at=job.updated_at, message=job.message, error=job.error,
                    cancel_requested=job.cancel_requested, owner=job.owner,
-                   iterations_done=done, max_iterations=spec.optimizer.max_iterations,
-                   n_unknowns=spec.n_unknowns, best_jump_height_m=p.get("best_jump_height_m"),
+                   iterations_done=done, max_iterations=budget,
+                   n_unknowns=spec.n_unknowns if spec is not None else 0,
+                   best_jump_height_m=p.get("best_jump_height_m"),
                    last_objective=p.get("last_objective"), seconds_per_iteration=per_it,
                    eta_s=eta)
 
 
+def _spec_of(job: Job) -> ProblemSpec | None:
+    """The job's spec; None for an invalid job (its record does not parse)."""
+    if job.status is JobStatus.INVALID:
+        return None
+    return job.problem_spec()
+
+
 class JobDetail(JobSummary):
-    spec: ProblemSpec
+    spec: ProblemSpec | None = Field(description="null when the job is invalid")
     result: dict[str, Any] | None
-    error: str | None
 
     @classmethod
     def of_job(cls, job: Job, progress: dict[str, Any] | None) -> JobDetail:
         summary = JobSummary.of(job, progress)
-        return cls(**summary.model_dump(), spec=job.problem_spec(), result=job.result,
-                   error=job.error)
+        return cls(**summary.model_dump(), spec=_spec_of(job), result=job.result)
 
 
 class JobPage(BaseModel):
@@ -119,7 +127,7 @@ class ExportList(BaseModel):
 
 
 class ResumeRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", strict=True)
 
     max_iterations: int | None = Field(None, ge=1, le=100_000,
                                        description="a new iteration budget")

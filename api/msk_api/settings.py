@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from msk_services.sqlstore import database_url
 
@@ -21,6 +21,11 @@ class ApiSettings(BaseModel):
     database_url: str | None = Field(None, description="default: SQLite in data_dir")
     broker_url: str | None = Field(None, description="set: distributed mode (Celery)")
     api_token: str | None = Field(None, description="bearer token for mutating requests")
+    allowed_hosts: tuple[str, ...] | None = Field(
+        None, description="Host header names served (comma-separated in the environment; "
+                          "'*.example.org' for subdomains, '*' for any); default: the "
+                          "loopback names and the bind address")
+    bind_host: str | None = Field(None, description="the address `msk serve` binds")
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest accepted request body")
     max_iterations: int = Field(2000, ge=1, description="largest iteration budget per job")
     max_steps_per_simulation: int = Field(15_000, ge=1,
@@ -30,6 +35,13 @@ class ApiSettings(BaseModel):
     keepalive_s: float = Field(15.0, gt=0.0, description="SSE comment interval")
     runner_threads: int | None = Field(None, ge=1, description="embedded: C threads")
     write_report: bool = Field(True, description="embedded: report.html per finished job")
+
+    @field_validator("allowed_hosts", mode="before")
+    @classmethod
+    def _split_hosts(cls, v: object) -> object:
+        if isinstance(v, str):
+            return tuple(h.strip() for h in v.split(",") if h.strip())
+        return v
 
     @property
     def mode(self) -> Literal["embedded", "distributed"]:
@@ -47,7 +59,7 @@ class ApiSettings(BaseModel):
     def from_env(cls, env: Mapping[str, str] | None = None, **overrides: object
                  ) -> ApiSettings:
         """Settings from ``MSK_<FIELD>`` variables (``MSK_DATA_DIR``, ``MSK_DATABASE_URL``,
-        ``MSK_BROKER_URL``, ``MSK_API_TOKEN``, ``MSK_MAX_QUEUED_JOBS``, ...); keyword
+        ``MSK_BROKER_URL``, ``MSK_API_TOKEN``, ``MSK_ALLOWED_HOSTS``, ...); keyword
         ``overrides`` (command-line flags) win. Empty variables count as unset."""
         e = os.environ if env is None else env
         values: dict[str, object] = {}

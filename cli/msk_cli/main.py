@@ -258,7 +258,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
                         stream=sys.stderr)
     logging.getLogger("alembic").setLevel(logging.WARNING)
     settings = ApiSettings.from_env(data_dir=args.data_dir, runner_threads=args.threads,
-                                    write_report=False if args.no_report else None)
+                                    write_report=False if args.no_report else None,
+                                    bind_host=args.host)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     runner = workers = None
     if settings.mode == "embedded":
@@ -354,6 +355,14 @@ def cmd_jobs_show(args: argparse.Namespace) -> int:
         print(json.dumps(out, default=float))
     else:
         _emit({**job.summary(), "iterations": len(out["iterations"])}, False)
+    return 0
+
+
+def cmd_jobs_delete(args: argparse.Namespace) -> int:
+    from msk_services.jobs import delete_job
+
+    delete_job(_store(args), args.id, Path(args.runs) if args.runs else None)
+    print(f"{args.id}: deleted")
     return 0
 
 
@@ -456,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--loglevel", default="INFO")
     co.set_defaults(func=cmd_coordinator)
 
-    jobs = sub.add_parser("jobs", help="the job store: submit, list, show, cancel"
+    jobs = sub.add_parser("jobs", help="the job store: submit, list, show, cancel, delete"
                           ).add_subparsers(dest="what", required=True)
     js = jobs.add_parser("submit", help="queue a solve of a problem spec; prints its id")
     js.add_argument("spec", help="problem spec JSON")
@@ -466,7 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
     jl.add_argument("--db", default=db_default)
     jl.add_argument("--status", default=None,
                     choices=["queued", "running", "converged", "stalled", "iteration_limit",
-                             "cancelled", "failed"])
+                             "cancelled", "failed", "invalid"])
     jl.add_argument("--json", action="store_true")
     jl.set_defaults(func=cmd_jobs_list)
     jsh = jobs.add_parser("show", help="one job and its recorded iterations")
@@ -479,6 +488,13 @@ def build_parser() -> argparse.ArgumentParser:
     jc.add_argument("id")
     jc.add_argument("--db", default=db_default)
     jc.set_defaults(func=cmd_jobs_cancel)
+    jd = jobs.add_parser("delete", help="delete a job that is neither queued nor running, "
+                                        "with its iterations and results")
+    jd.add_argument("id")
+    jd.add_argument("--db", default=db_default)
+    jd.add_argument("--runs", default=None,
+                    help="also remove its run directory under RUNS (the coordinator's --runs)")
+    jd.set_defaults(func=cmd_jobs_delete)
 
     bench = sub.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
                                                                      required=True)

@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from msk_services.evaluators import Evaluator
-from msk_services.jobs import Job, JobStatus, JobStore
+from msk_services.jobs import Job, JobStatus, JobStore, UnknownJobError
 from msk_services.outputs import EXPORTS
 from msk_services.replay import build_replay, store_replay, text_array
 from msk_services.solve import Finished, Progress, finish, solve
@@ -162,6 +162,8 @@ class Coordinator:
         beat.start()
         try:
             self._solve(job, resume=resume)
+        except UnknownJobError:  # deleted under us (only possible from an older version)
+            log.warning("job %s disappeared from the store while it ran", job.id)
         finally:
             beating.set()
             beat.join()

@@ -8,10 +8,13 @@ and recording one again replaces it (a resumed run may repeat the last one);
 ``request_cancel`` on a queued job cancels it at once and on a running one sets
 a flag the runner reads between iterations; ``finish`` sets a terminal status;
 ``requeue`` puts a cancelled, failed or iteration-limited job back in the queue
-to continue; a running job's claimant renews its lease with ``heartbeat`` and
-``claim_stale`` hands a job whose claimant stopped renewing to another; an
-unknown id raises ``UnknownJobError`` naming the id, a state change that is not
-allowed raises ``JobStateError``.
+to continue; ``delete`` removes a job that is neither queued nor running, with its
+iterations and artifacts; reading never fails because of one row: a row that no
+longer parses (an older version wrote it, say) reads as a job with status
+``invalid`` and the reason in ``error``; a running job's claimant renews its
+lease with ``heartbeat`` and ``claim_stale`` hands a job whose claimant stopped
+renewing to another; an unknown id raises ``UnknownJobError`` naming the id, a
+state change that is not allowed raises ``JobStateError``.
 
 The implementation is ``msk_services.sqlstore.SqlJobStore`` (SQLite needs no
 server); the protocol speaks in plain values (spec JSON, dicts, arrays).
@@ -20,8 +23,10 @@ server); the protocol speaks in plain values (spec JSON, dicts, arrays).
 from __future__ import annotations
 
 import builtins
-from dataclasses import dataclass
+import shutil
+from dataclasses import dataclass, field
 from enum import StrEnum
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -37,6 +42,7 @@ class JobStatus(StrEnum):
     ITERATION_LIMIT = "iteration_limit"
     CANCELLED = "cancelled"
     FAILED = "failed"
+    INVALID = "invalid"  # its stored record no longer parses; it can only be deleted
 
     @property
     def terminal(self) -> bool:
@@ -84,8 +90,13 @@ class Job:
     error: str | None = None
     heartbeat_at: float | None = None
     updated_at: float | None = None
+    parsed_spec: ProblemSpec | None = field(default=None, compare=False, repr=False)
+    """``spec`` parsed, when the store has parsed it already (None otherwise)."""
 
     def problem_spec(self) -> ProblemSpec:
+        """The spec (raises ``pydantic.ValidationError`` for an invalid job)."""
+        if self.parsed_spec is not None:
+            return self.parsed_spec
         return ProblemSpec.model_validate_json(self.spec)
 
     def summary(self) -> dict[str, Any]:
@@ -163,6 +174,11 @@ class JobStore(Protocol):
         its last iteration), optionally with a new spec; otherwise ``JobStateError``."""
         ...
 
+    def delete(self, job_id: str) -> None:
+        """Remove a job that is neither queued nor running, with its iterations and
+        artifacts; a queued or running one raises ``JobStateError``."""
+        ...
+
     def put_artifact(self, job_id: str, name: str, array: np.ndarray) -> None:
         ...
 
@@ -171,3 +187,15 @@ class JobStore(Protocol):
 
     def artifact_names(self, job_id: str) -> builtins.list[str]:
         ...
+
+
+def delete_job(store: JobStore, job_id: str, run_root: Path | None = None) -> None:
+    """Delete the job from ``store`` and then, if ``run_root`` is given, its run
+    directory ``run_root/<job id>`` (state, report) as the coordinator left it."""
+    store.delete(job_id)
+    if run_root is None:
+        return
+    root = Path(run_root).resolve()
+    run_dir = (root / job_id).resolve()
+    if run_dir.parent == root and run_dir.is_dir():
+        shutil.rmtree(run_dir, ignore_errors=True)

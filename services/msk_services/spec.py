@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import replace
+import unicodedata
+from dataclasses import fields, replace
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -22,14 +23,39 @@ from msk_model.options import MuscleCurves
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """No unknown fields, no coercion ("8" is not 8, "yes" is not true), finite floats only:
+    a spec that validates once serialises to JSON and validates again, forever."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, allow_inf_nan=False)
+
+
+# ground constants may move within two orders of magnitude of the paper's (eqs. 1-3)
+_GROUND_LIMIT = {f.name: 100.0 * float(getattr(GroundParams(), f.name))
+                 for f in fields(GroundParams)}
+_GROUND_LIMIT["mu"] = 5.0
+# the range a constraint bound may take, per quantity (s, N, eq. 11 penalty)
+_CONSTRAINT_RANGE = {"liftoff_time_s": (0.0, 3.0), "peak_vgrf_n": (0.0, 1.0e5),
+                     "penalty": (0.0, 1.0e6)}
+# characters a name may not hold: controls, lone surrogates, line and paragraph separators,
+# and the bidirectional controls that make a name display other than it reads (U+202E)
+_BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
+                           "\u2066\u2067\u2068\u2069")
+_REFUSED_CATEGORIES = frozenset({"Cc", "Cs", "Zl", "Zp"})
+
+
+def refused_name_character(name: str) -> str | None:
+    """The first character of ``name`` a job name may not hold, as U+XXXX (None: none)."""
+    for ch in name:
+        if ch in _BIDI_CONTROLS or unicodedata.category(ch) in _REFUSED_CATEGORIES:
+            return f"U+{ord(ch):04X}"
+    return None
 
 
 class ModelSpec(_Strict):
     """Model options a problem may change (the rest are the paper's)."""
 
-    tau_rise_s: float = Field(0.022, gt=0.0, le=1.0, description="activation rise, eq. 7")
-    tau_fall_s: float = Field(0.200, gt=0.0, le=2.0, description="activation fall, eq. 7")
+    tau_rise_s: float = Field(0.022, ge=1.0e-3, le=1.0, description="activation rise, eq. 7")
+    tau_fall_s: float = Field(0.200, ge=1.0e-3, le=2.0, description="activation fall, eq. 7")
     strength_scale: dict[str, float] = Field(
         default_factory=dict, description="F0 factor per actuator of Table III, e.g. {'VAS': 1.2}")
     ligaments: bool = True
@@ -63,8 +89,9 @@ class ModelSpec(_Strict):
         for name, value in v.items():
             if name not in allowed:
                 raise ValueError(f"unknown ground parameter {name!r}; use {sorted(allowed)}")
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"ground[{name!r}] must be finite and >= 0, got {value}")
+            if not 0.0 <= value <= _GROUND_LIMIT[name]:
+                raise ValueError(f"ground[{name!r}] must be in [0, {_GROUND_LIMIT[name]:g}], "
+                                 f"got {value}")
         return v
 
     def options(self) -> ModelOptions:
@@ -81,9 +108,12 @@ class OptimizerSpec(_Strict):
     """SQP options (trust-region SQP with damped BFGS; docs/decisions/0010)."""
 
     max_iterations: int = Field(300, ge=1, le=100_000)
-    gtol: float = Field(1e-6, gt=0.0, description="projected gradient, inf-norm, m per unit")
-    ftol: float = Field(2e-6, gt=0.0, description="objective change (m) over 5 iterations")
-    xtol: float = Field(1e-4, gt=0.0, description="trust radius below which the solve stops")
+    gtol: float = Field(1e-6, gt=0.0, le=1.0,
+                        description="projected gradient, inf-norm, m per unit")
+    ftol: float = Field(2e-6, gt=0.0, le=1.0,
+                        description="objective change (m) over 5 iterations")
+    xtol: float = Field(1e-4, gt=0.0, le=1.0,
+                        description="trust radius below which the solve stops")
     fd_step: float = Field(1e-2, gt=0.0, le=0.2, description="largest finite-difference step")
     fd_min_step: float = Field(
         1e-4, gt=0.0, le=0.2,
@@ -105,7 +135,8 @@ class InitialGuess(_Strict):
 
     kind: Literal["extensor_ramp", "equilibrium", "constant", "values"] = "extensor_ramp"
     value: float = Field(0.6, ge=0.0, le=1.0)
-    values: list[list[float]] | None = None
+    values: Annotated[list[Annotated[list[float], Field(max_length=54)]],
+                      Field(max_length=64)] | None = None
 
     @model_validator(mode="after")
     def _values_given(self) -> InitialGuess:
@@ -127,6 +158,12 @@ class Constraint(_Strict):
 
     @model_validator(mode="after")
     def _a_bound(self) -> Constraint:
+        low, high = _CONSTRAINT_RANGE[self.quantity]
+        for side in ("lower", "upper"):
+            value = getattr(self, side)
+            if value is not None and not low <= value <= high:
+                raise ValueError(f"constraint on {self.quantity}: {side} must be in "
+                                 f"[{low:g}, {high:g}], got {value}")
         if self.lower is None and self.upper is None:
             raise ValueError(f"constraint on {self.quantity}: give lower, upper or both")
         if self.lower is not None and self.upper is not None and self.lower > self.upper:
@@ -139,7 +176,7 @@ class ProblemSpec(_Strict):
 
     name: str = Field("paper-squat-jump", min_length=1, max_length=200)
     nodes: int = Field(16, ge=2, le=64, description="control nodes per muscle")
-    node_spacing_s: float = Field(0.02, gt=0.0, le=0.2, description="time between nodes")
+    node_spacing_s: float = Field(0.02, ge=1.0e-3, le=0.2, description="time between nodes")
     symmetric: bool = Field(True, description="left = right excitations (432 unknowns)")
     time_limit_s: float = Field(0.6, gt=0.0, le=3.0, description="simulation time limit")
     penalty_weight: float = Field(0.001, ge=0.0, le=1.0, description="w of eq. 11")
@@ -147,6 +184,15 @@ class ProblemSpec(_Strict):
     optimizer: OptimizerSpec = Field(default_factory=OptimizerSpec)
     initial_guess: InitialGuess = Field(default_factory=InitialGuess)
     constraints: list[Constraint] = Field(default_factory=list, max_length=16)
+
+    @field_validator("name")
+    @classmethod
+    def _printable_name(cls, v: str) -> str:
+        bad = refused_name_character(v)
+        if bad is not None:
+            raise ValueError(f"the name may not hold control, surrogate or bidirectional "
+                             f"characters; it holds {bad}")
+        return v
 
     @model_validator(mode="after")
     def _consistent(self) -> ProblemSpec:

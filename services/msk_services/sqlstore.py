@@ -6,7 +6,10 @@ with their iterates (float64 bytes), and per-job array artifacts (``put_artifact
 ``get_artifact``), stored as ``np.savez_compressed`` bytes and loaded with
 ``allow_pickle=False``. The schema
 is the Alembic history in ``msk_services/migrations``; opening a store upgrades
-the database to its head (docs/decisions/0013-sql-store.md).
+the database to its head (docs/decisions/0013-sql-store.md). A row that does not
+parse (unknown status, a spec this version refuses, a broken result) reads as an
+``invalid`` job with the reason in ``error``; the row itself is left as it is
+(docs/decisions/0023-poison-proof-specs.md).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import numpy as np
 import sqlalchemy as sa
 from alembic import command
 from alembic.config import Config
+from pydantic import ValidationError
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.engine import Connection, Engine
 
@@ -89,6 +93,8 @@ _JOB_COLUMNS = (jobs.c.id, jobs.c.name, jobs.c.spec, jobs.c.status, jobs.c.creat
                 jobs.c.cancel_requested, jobs.c.owner, jobs.c.error, jobs.c.heartbeat_at,
                 jobs.c.updated_at)
 _RESUMABLE = (JobStatus.CANCELLED, JobStatus.FAILED, JobStatus.ITERATION_LIMIT)
+_ACTIVE = (JobStatus.QUEUED, JobStatus.RUNNING)
+_INT32 = 2**31 - 1  # the iteration column's range on every backend
 
 _ARRAY_KEY = "array"
 _MIGRATION_LOCK = 0x6D736B  # pg_advisory_xact_lock key serialising concurrent upgrades
@@ -125,6 +131,73 @@ def alembic_config(connection: Connection) -> Config:
     cfg.set_main_option("script_location", str(MIGRATIONS))
     cfg.attributes["connection"] = connection
     return cfg
+
+
+def _spec_problem(exc: ValidationError) -> str:
+    """A short account of why a stored spec does not validate (no input echoed)."""
+    errors = exc.errors()
+    parts = [f"{'.'.join(str(p) for p in e['loc']) or '(spec)'}: {e['msg']}"
+             for e in errors[:3]]
+    more = f" (and {len(errors) - 3} more)" if len(errors) > 3 else ""
+    return "spec: " + "; ".join(parts) + more
+
+
+def _time(value: Any, name: str, problems: list[str], *, required: bool = False
+          ) -> float | None:
+    """A stored timestamp as a finite float (None if missing); problems noted."""
+    if value is None and not required:
+        return None
+    if isinstance(value, int | float) and not isinstance(value, bool) \
+            and math.isfinite(value):
+        return float(value)
+    problems.append(f"{name}: not a finite number")
+    return 0.0 if required else None
+
+
+def job_from_row(row: Sequence[Any]) -> Job:
+    """The ``Job`` of a jobs row (``_JOB_COLUMNS`` order); a row that does not parse
+    gives a job with status ``invalid`` and the reasons in ``error``."""
+    (jid, name, spec, status, created, started, finished, message, result,
+     cancel, owner, error, heartbeat, updated) = row
+    problems: list[str] = []
+    try:
+        state = JobStatus(status)
+    except ValueError:
+        state = JobStatus.INVALID
+        problems.append(f"status {status!r} is not one of {', '.join(JobStatus)}")
+    parsed: ProblemSpec | None = None
+    try:
+        parsed = ProblemSpec.model_validate_json(spec)
+    except ValidationError as exc:
+        problems.append(_spec_problem(exc))
+    except (TypeError, ValueError):
+        problems.append("spec: not JSON text")
+    outcome: dict[str, Any] | None = None
+    if result is not None:
+        try:
+            loaded = json.loads(result)
+        except (ValueError, RecursionError) as exc:
+            problems.append(f"result: not JSON ({type(exc).__name__})")
+        else:
+            if isinstance(loaded, dict):
+                outcome = loaded
+            else:
+                problems.append("result: not a JSON object")
+    times = {"created_at": _time(created, "created_at", problems, required=True),
+             "started_at": _time(started, "started_at", problems),
+             "finished_at": _time(finished, "finished_at", problems),
+             "heartbeat_at": _time(heartbeat, "heartbeat_at", problems),
+             "updated_at": _time(updated, "updated_at", problems)}
+    if problems:
+        state = JobStatus.INVALID
+        error = "this job's stored record does not parse: " + "; ".join(problems)
+    return Job(id=str(jid), name=str(name), spec=str(spec), status=state,
+               created_at=times["created_at"] or 0.0, started_at=times["started_at"],
+               finished_at=times["finished_at"], message=str(message or ""),
+               result=outcome, cancel_requested=bool(cancel),
+               owner=owner if isinstance(owner, str) else None, error=error,
+               heartbeat_at=times["heartbeat_at"], updated_at=times["updated_at"],
+               parsed_spec=None if problems else parsed)
 
 
 def _default_owner() -> str:
@@ -200,21 +273,25 @@ class SqlJobStore:
         with self.engine.connect() as conn, conn.begin():
             yield conn
 
-    @staticmethod
-    def _job(row: Sequence[Any]) -> Job:
-        (jid, name, spec, status, created, started, finished, message, result,
-         cancel, owner, error, heartbeat, updated) = row
-        return Job(id=jid, name=name, spec=spec, status=JobStatus(status), created_at=created,
-                   started_at=started, finished_at=finished, message=message,
-                   result=None if result is None else json.loads(result),
-                   cancel_requested=bool(cancel), owner=owner, error=error,
-                   heartbeat_at=heartbeat, updated_at=updated)
+    _job = staticmethod(job_from_row)
 
-    def _get(self, conn: Connection, job_id: str) -> Job:
-        row = conn.execute(sa.select(*_JOB_COLUMNS).where(jobs.c.id == job_id)).first()
+    def _get(self, conn: Connection, job_id: str, *, lock: bool = False) -> Job:
+        if not _plausible_id(job_id):  # never sent to the database (NUL: PostgreSQL refuses)
+            raise UnknownJobError(job_id)
+        query = sa.select(*_JOB_COLUMNS).where(jobs.c.id == job_id)
+        if lock and self._postgres:
+            query = query.with_for_update()
+        row = conn.execute(query).first()
         if row is None:
             raise UnknownJobError(job_id)
         return self._job(row)
+
+    def _quarantine(self, conn: Connection, job: Job) -> None:
+        """Mark a job whose row does not parse ``invalid`` in the database, so that no
+        coordinator claims it again."""
+        conn.execute(sa.update(jobs).where(jobs.c.id == job.id).values(
+            status=JobStatus.INVALID.value, error=job.error, finished_at=time.time(),
+            updated_at=time.time()))
 
     def _upsert(self, conn: Connection, table: sa.Table, values: dict[str, Any]) -> None:
         """Insert ``values``, replacing the row with the same primary key."""
@@ -247,18 +324,30 @@ class SqlJobStore:
 
     def list(self, status: JobStatus | None = None, *, limit: int | None = None,
              offset: int = 0, newest_first: bool = False) -> builtins.list[Job]:
+        """Jobs in submission order (or newest first). With ``status``, the jobs that
+        read as that status: a row that does not parse counts as ``invalid`` whatever
+        its column says (so a page of another status may come back short by those)."""
         query = sa.select(*_JOB_COLUMNS).order_by(
             jobs.c.seq.desc() if newest_first else jobs.c.seq)
-        if status is not None:
-            query = query.where(jobs.c.status == JobStatus(status).value)
+        wanted = None if status is None else JobStatus(status)
+        if wanted is JobStatus.INVALID:  # any row may read as invalid: scan them all
+            with self._read() as conn:
+                found = [j for j in map(self._job, conn.execute(query))
+                         if j.status is JobStatus.INVALID]
+            return found[offset:None if limit is None else offset + limit]
+        if wanted is not None:
+            query = query.where(jobs.c.status == wanted.value)
         if limit is not None:
             query = query.limit(limit)
         if offset:
             query = query.offset(offset)
         with self._read() as conn:
-            return [self._job(r) for r in conn.execute(query)]
+            found = [self._job(r) for r in conn.execute(query)]
+        return found if wanted is None else [j for j in found if j.status is wanted]
 
     def count(self, status: JobStatus | None = None) -> int:
+        if status is not None and JobStatus(status) is JobStatus.INVALID:
+            return len(self.list(JobStatus.INVALID))
         query = sa.select(sa.func.count()).select_from(jobs)
         if status is not None:
             query = query.where(jobs.c.status == JobStatus(status).value)
@@ -270,16 +359,23 @@ class SqlJobStore:
         query = sa.select(jobs.c.status, sa.func.count()).group_by(jobs.c.status)
         out = {s.value: 0 for s in JobStatus}
         with self._read() as conn:
-            out.update({status: int(n) for status, n in conn.execute(query)})
+            for status, n in conn.execute(query):
+                key = status if status in out else JobStatus.INVALID.value
+                out[key] += int(n)
         return out
 
     def claim_next(self) -> Job | None:
         query = (sa.select(jobs.c.id).where(jobs.c.status == JobStatus.QUEUED.value)
                  .order_by(jobs.c.seq).limit(1).with_for_update(skip_locked=True))
         with self._write() as conn:
-            job_id = conn.execute(query).scalar()
-            if job_id is None:
-                return None
+            while True:
+                job_id = conn.execute(query).scalar()
+                if job_id is None:
+                    return None
+                found = self._get(conn, job_id)
+                if found.status is not JobStatus.INVALID:
+                    break
+                self._quarantine(conn, found)  # a row no version of the spec reads: skip it
             now = time.time()
             conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
                 status=JobStatus.RUNNING.value, started_at=now, owner=self.owner,
@@ -294,7 +390,13 @@ class SqlJobStore:
                  .where(jobs.c.status == JobStatus.RUNNING.value, stale)
                  .order_by(jobs.c.seq).with_for_update(skip_locked=True))
         with self._write() as conn:
-            ids = list(conn.execute(query).scalars())
+            ids = []
+            for job_id in conn.execute(query).scalars().all():
+                found = self._get(conn, job_id)
+                if found.status is JobStatus.INVALID:
+                    self._quarantine(conn, found)
+                else:
+                    ids.append(job_id)
             if ids:
                 conn.execute(sa.update(jobs).where(jobs.c.id.in_(ids)).values(
                     owner=self.owner, heartbeat_at=now, updated_at=now))
@@ -336,6 +438,7 @@ class SqlJobStore:
     def iterations(self, job_id: str, after: int = -1) -> builtins.list[dict[str, Any]]:
         cols = [iterations.c.iteration, *(iterations.c[c] for c in ITERATION_COLUMNS),
                 iterations.c.extra]
+        after = max(-1, min(int(after), _INT32))
         query = (sa.select(*cols).where(iterations.c.job_id == job_id,
                                         iterations.c.iteration > after)
                  .order_by(iterations.c.iteration))
@@ -347,13 +450,15 @@ class SqlJobStore:
             record: dict[str, Any] = {"iteration": row[0]}
             record.update({c: v for c, v in zip(ITERATION_COLUMNS, row[1:-1], strict=True)
                            if v is not None})
-            record.update(json.loads(row[-1]))
+            record.update(_extra(row[-1]))
             records.append(record)
         return records
 
     def iterate(self, job_id: str, iteration: int) -> np.ndarray | None:
         with self._read() as conn:
             self._get(conn, job_id)
+            if not 0 <= iteration <= _INT32:
+                return None
             data = conn.execute(sa.select(iterations.c.iterate).where(
                 iterations.c.job_id == job_id, iterations.c.iteration == iteration)).scalar()
         return None if data is None else np.frombuffer(data, dtype="<f8").copy()
@@ -407,6 +512,17 @@ class SqlJobStore:
                 error=message if status is JobStatus.FAILED else None,
                 result=None if result is None else json.dumps(result)))
             return self._get(conn, job_id)
+
+    def delete(self, job_id: str) -> None:
+        with self._write() as conn:
+            job = self._get(conn, job_id, lock=True)
+            if job.status in _ACTIVE:
+                raise JobStateError(job_id, f"job {job_id} is {job.status.value}; cancel it "
+                                    "first (only a job that is neither queued nor running "
+                                    "can be deleted)")
+            for table in (iterations, artifacts):
+                conn.execute(sa.delete(table).where(table.c.job_id == job_id))
+            conn.execute(sa.delete(jobs).where(jobs.c.id == job_id))
 
     # -- beyond the protocol ---------------------------------------------------------
 
@@ -481,3 +597,17 @@ class SqlJobStore:
             self._get(conn, job_id)
             return list(conn.execute(sa.select(artifacts.c.name).where(
                 artifacts.c.job_id == job_id).order_by(artifacts.c.name)).scalars())
+
+
+def _plausible_id(job_id: object) -> bool:
+    """Whether ``job_id`` could name a stored job (the column holds 32 characters)."""
+    return isinstance(job_id, str) and 0 < len(job_id) <= 32 and "\x00" not in job_id
+
+
+def _extra(text: Any) -> dict[str, Any]:
+    """The JSON ``extra`` of an iteration row; one that does not parse says so."""
+    try:
+        loaded = json.loads(text)
+    except (TypeError, ValueError, RecursionError):
+        return {"invalid": "this iteration's stored record does not parse"}
+    return loaded if isinstance(loaded, dict) else {"invalid": "not a JSON object"}
