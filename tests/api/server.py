@@ -76,6 +76,13 @@ class Server:
                 self.proc.wait()
         return int(self.proc.returncode)
 
+    @property
+    def database_url(self) -> str:
+        """The database the server stores its jobs in."""
+        from msk_services.sqlstore import database_url
+
+        return database_url(self.env.get("MSK_DATABASE_URL") or self.data_dir / "msk.db")
+
     def client(self, token: str | None = None) -> httpx.Client:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         return httpx.Client(base_url=self.url, timeout=30.0, headers=headers)
@@ -88,7 +95,7 @@ class Event:
     id: str | None = None
 
 
-def events(client: httpx.Client, job_id: str, *, last_event_id: int | None = None,
+def events(client: httpx.Client, job_id: str, *, last_event_id: int | str | None = None,
            timeout_s: float = 180.0) -> Iterator[Event]:
     """The job's server-sent events, parsed, until the server closes the stream."""
     headers = {"Last-Event-ID": str(last_event_id)} if last_event_id is not None else {}
@@ -111,6 +118,14 @@ def events(client: httpx.Client, job_id: str, *, last_event_id: int | None = Non
 def follow(client: httpx.Client, job_id: str, **kwargs: Any) -> list[Event]:
     """All events of the job until its ``end``."""
     return list(events(client, job_id, **kwargs))
+
+
+def strict_json(response: httpx.Response) -> Any:
+    """The response's body as strict JSON: NaN and Infinity tokens raise ValueError."""
+    def refuse(token: str) -> Any:
+        raise ValueError(f"{token} is not JSON")
+
+    return json.loads(response.content.decode("utf-8"), parse_constant=refuse)
 
 
 def tiny_spec(max_iterations: int = 2, **changes: Any) -> dict[str, Any]:

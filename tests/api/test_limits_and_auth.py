@@ -45,3 +45,24 @@ def test_a_full_queue_answers_429(guarded: Server) -> None:
         for job in c.get("/jobs").json()["items"]:
             if job["status"] in ("queued", "running"):
                 follow(c, job["id"])
+
+
+def test_the_scheme_is_any_case_and_the_token_must_match_exactly(guarded: Server) -> None:
+    with guarded.client() as c:
+        for value, code in ((f"bearer {TOKEN}", 404), (f"BEARER   {TOKEN}", 404),
+                            (f"Bearer {TOKEN}", 404), (f"Bearer {TOKEN}x", 401),
+                            (f"Bearer {TOKEN[:-1]}", 401), (f"Basic {TOKEN}", 401),
+                            ("Bearer", 401), (TOKEN, 401),
+                            ("Bearer s3cret-t\u00f6ken", 401)):
+            # an unknown job: 404 once the token is accepted, 401 before
+            for method, path in (("POST", "/jobs/nosuchjob/cancel"),
+                                 ("DELETE", "/jobs/nosuchjob")):
+                r = c.request(method, path, headers={"Authorization": value.encode("latin-1")})
+                assert r.status_code == code, (value, method, r.text)
+
+
+def test_with_a_token_the_token_decides_not_the_origin(guarded: Server) -> None:
+    with guarded.client(TOKEN) as owner, guarded.client() as anonymous:
+        evil = {"Origin": "http://evil.example", "Sec-Fetch-Site": "cross-site"}
+        assert owner.post("/jobs/nosuchjob/cancel", headers=evil).status_code == 404
+        assert anonymous.post("/jobs/nosuchjob/cancel", headers=evil).status_code == 401
