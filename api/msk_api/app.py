@@ -270,7 +270,7 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     # -- jobs ----------------------------------------------------------------------
 
     @app.post("/jobs", status_code=201, response_model=JobDetail, dependencies=[Auth],
-              tags=["jobs"], responses={401: {}, 413: {}, 429: {}})
+              tags=["jobs"], responses={401: {}, 403: {}, 413: {}, 429: {}})
     def submit(spec: ProblemSpec) -> JSONResponse | JobDetail:
         errors = _budget_errors(spec, settings)
         if errors:
@@ -300,7 +300,7 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
                         media_type="application/json")
 
     @app.delete("/jobs/{job_id}", status_code=204, dependencies=[Auth], tags=["jobs"],
-                response_class=Response, responses={401: {}, 404: {}, 409: {}})
+                response_class=Response, responses={401: {}, 403: {}, 404: {}, 409: {}})
     def delete(job_id: str) -> Response:
         """Delete a job that is neither queued nor running, with its iterations and
         results (embedded mode: its run directory too)."""
@@ -324,12 +324,12 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
         return IterateOut(iteration=iteration, iterate=[float(v) for v in x])
 
     @app.post("/jobs/{job_id}/cancel", response_model=JobDetail, dependencies=[Auth],
-              tags=["jobs"], responses={401: {}, 404: {}, 409: {}})
+              tags=["jobs"], responses={401: {}, 403: {}, 404: {}, 409: {}})
     def cancel(job_id: str) -> JobDetail:
         return detail(store.request_cancel(job_id))
 
     @app.post("/jobs/{job_id}/resume", response_model=JobDetail, dependencies=[Auth],
-              tags=["jobs"], responses={401: {}, 404: {}, 409: {}})
+              tags=["jobs"], responses={401: {}, 403: {}, 404: {}, 409: {}})
     def resume(job_id: str, body: ResumeRequest | None = None) -> JobDetail | JSONResponse:
         job = store.get(job_id)
         if job.status is JobStatus.INVALID:
