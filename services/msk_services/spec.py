@@ -30,11 +30,11 @@ class _Strict(BaseModel):
 
 
 # ground constants may move within two orders of magnitude of the paper's (eqs. 1-3)
-_GROUND_LIMIT = {f.name: 100.0 * float(getattr(GroundParams(), f.name))
+GROUND_LIMIT = {f.name: 100.0 * float(getattr(GroundParams(), f.name))
                  for f in fields(GroundParams)}
-_GROUND_LIMIT["mu"] = 5.0
+GROUND_LIMIT["mu"] = 5.0
 # the range a constraint bound may take, per quantity (s, N, eq. 11 penalty)
-_CONSTRAINT_RANGE = {"liftoff_time_s": (0.0, 3.0), "peak_vgrf_n": (0.0, 1.0e5),
+CONSTRAINT_RANGE = {"liftoff_time_s": (0.0, 3.0), "peak_vgrf_n": (0.0, 1.0e5),
                      "penalty": (0.0, 1.0e6)}
 # characters a name may not hold: controls, lone surrogates, line and paragraph separators,
 # and the bidirectional controls that make a name display other than it reads (U+202E)
@@ -89,8 +89,8 @@ class ModelSpec(_Strict):
         for name, value in v.items():
             if name not in allowed:
                 raise ValueError(f"unknown ground parameter {name!r}; use {sorted(allowed)}")
-            if not 0.0 <= value <= _GROUND_LIMIT[name]:
-                raise ValueError(f"ground[{name!r}] must be in [0, {_GROUND_LIMIT[name]:g}], "
+            if not 0.0 <= value <= GROUND_LIMIT[name]:
+                raise ValueError(f"ground[{name!r}] must be in [0, {GROUND_LIMIT[name]:g}], "
                                  f"got {value}")
         return v
 
@@ -158,7 +158,7 @@ class Constraint(_Strict):
 
     @model_validator(mode="after")
     def _a_bound(self) -> Constraint:
-        low, high = _CONSTRAINT_RANGE[self.quantity]
+        low, high = CONSTRAINT_RANGE[self.quantity]
         for side in ("lower", "upper"):
             value = getattr(self, side)
             if value is not None and not low <= value <= high:

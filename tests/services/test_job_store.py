@@ -6,19 +6,26 @@ errors that name an unknown id."""
 from __future__ import annotations
 
 import io
+import json
+import math
 import os
 import pickle
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import Any
 
+import annotated_types
 import numpy as np
 import pytest
 import sqlalchemy as sa
 from alembic import command
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
+from pydantic import BaseModel, ValidationError
+from pydantic.fields import FieldInfo
 
+from msk_model.muscles import ACTUATORS
 from msk_services.jobs import (
     JobError,
     JobStateError,
@@ -26,12 +33,24 @@ from msk_services.jobs import (
     JobStore,
     UnknownJobError,
 )
-from msk_services.spec import ProblemSpec
+from msk_services.spec import (
+    CONSTRAINT_RANGE,
+    GROUND_LIMIT,
+    Constraint,
+    InitialGuess,
+    ModelSpec,
+    OptimizerSpec,
+    ProblemSpec,
+    examples,
+    load_spec,
+)
 from msk_services.sqlstore import (
     SqlJobStore,
     UnknownArtifactError,
     alembic_config,
     artifacts,
+    iterations,
+    jobs,
     metadata,
     sqlite_url,
 )
@@ -338,3 +357,186 @@ def test_migrations_upgrade_an_empty_database_and_downgrade_to_nothing(sql_url: 
             assert sa.inspect(conn).get_table_names() == ["alembic_version"]
     finally:
         engine.dispose()
+
+
+# -- a spec that is valid once is valid forever ----------------------------------------
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _bounds(field: FieldInfo) -> tuple[float | None, float | None]:
+    """The least and greatest value a numeric field accepts (open bounds stepped in)."""
+    low = high = None
+    step_int = field.annotation is int
+    for m in field.metadata:
+        if isinstance(m, annotated_types.Ge):
+            low = m.ge
+        elif isinstance(m, annotated_types.Gt):
+            low = m.gt + 1 if step_int else math.nextafter(m.gt, math.inf)
+        elif isinstance(m, annotated_types.Le):
+            high = m.le
+        elif isinstance(m, annotated_types.Lt):
+            high = m.lt - 1 if step_int else math.nextafter(m.lt, -math.inf)
+    return low, high  # type: ignore[return-value]
+
+
+def _at(cls: type[BaseModel], end: int) -> dict[str, Any]:
+    """Every bounded number of ``cls`` at its least (end 0) or greatest (end 1) value."""
+    out = {}
+    for name, f in cls.model_fields.items():
+        if f.annotation in (int, float):
+            value = _bounds(f)[end]
+            if value is not None:
+                out[name] = value
+    return out
+
+
+def extreme_specs() -> dict[str, ProblemSpec]:
+    """Every field at its least and at its greatest accepted value (two specs)."""
+    out = {}
+    for end, nodes_side, fill in ((0, 27, [5e-324, 0.0]), (1, 54, [1.0, 1.0 / 3.0])):
+        top = _at(ProblemSpec, end)
+        nodes = int(top["nodes"])
+        out[("least", "greatest")[end]] = ProblemSpec(
+            **top, name=("x", "Zürich • 跳躍 • قفز 🦘 " * 9)[end][:200],
+            symmetric=nodes_side == 27,
+            model=ModelSpec(
+                **_at(ModelSpec, end), ligaments=bool(end),
+                strength_scale={m: (math.nextafter(0.0, 1.0), 10.0)[end] for m in ACTUATORS},
+                ground={k: (0.0, limit)[end] for k, limit in GROUND_LIMIT.items()}),
+            optimizer=OptimizerSpec(**_at(OptimizerSpec, end),
+                                    qp_solver=("daqp", "osqp")[end]),
+            initial_guess=InitialGuess(**_at(InitialGuess, end), kind="values",
+                                       values=[[fill[(i + j) % 2] for j in range(nodes_side)]
+                                               for i in range(nodes)]),
+            constraints=[Constraint(quantity=q, lower=r[end], upper=r[end])  # type: ignore[arg-type]
+                         for q, r in CONSTRAINT_RANGE.items()])
+    return out
+
+
+ROUND_TRIP = {**{f"example-{p.stem}": load_spec(p) for p in sorted(EXAMPLES.glob("*.json"))},
+              **examples(), **extreme_specs()}
+
+
+@pytest.mark.parametrize("name", sorted(ROUND_TRIP))
+def test_every_example_and_every_extreme_stores_and_reloads_exactly(
+        store: JobStore, name: str) -> None:
+    s = ROUND_TRIP[name]
+    job = store.get(store.submit(s))
+    assert job.status is JobStatus.QUEUED and job.error is None
+    assert job.problem_spec() == s and job.spec == s.model_dump_json()
+    assert ProblemSpec.model_validate_json(job.spec).model_dump_json() == job.spec
+    listed = {j.id: j for j in store.list()}[job.id]
+    assert listed.problem_spec() == s and listed.status is JobStatus.QUEUED
+
+
+def test_the_extremes_are_the_bounds() -> None:
+    least, greatest = extreme_specs()["least"], extreme_specs()["greatest"]
+    assert least.nodes == 2 and greatest.nodes == 64 and greatest.n_unknowns == 64 * 54
+    assert least.model.tau_rise_s == 1e-3 and greatest.optimizer.max_iterations == 100_000
+    assert least.optimizer.ftol == 5e-324 and greatest.optimizer.ftol == 1.0
+    for spec, end in ((least, 0), (greatest, 1)):
+        bumped = spec.model_dump(mode="json")
+        bumped["nodes"] = (1, 65)[end]
+        with pytest.raises(ValidationError, match="nodes"):
+            ProblemSpec.model_validate(bumped)
+
+
+# -- delete, and rows that no longer parse -----------------------------------------------
+
+
+def test_a_finished_job_is_deleted_with_its_records_and_others_stay(store: JobStore) -> None:
+    done, other, waiting = (store.submit(spec(n)) for n in ("done", "other", "waiting"))
+    for job_id in (done, other):
+        assert store.claim_next() is not None
+        store.record_iteration(job_id, {"iteration": 1, "objective": -0.1},
+                               iterate=np.arange(3.0))
+        store.finish(job_id, JobStatus.ITERATION_LIMIT, "iteration limit reached", {"a": 1})
+    store.put_artifact(done, "excitations", np.ones(4))
+    store.put_artifact(other, "excitations", np.zeros(4))
+    store.delete(done)
+    with pytest.raises(UnknownJobError, match=done):
+        store.get(done)
+    with pytest.raises(UnknownJobError):
+        store.iterations(done)
+    with pytest.raises(UnknownJobError):
+        store.delete(done)
+    assert store.iterations(other) == [{"iteration": 1, "objective": -0.1}]
+    assert np.array_equal(store.iterate(other, 1), np.arange(3.0))  # type: ignore[arg-type]
+    assert np.array_equal(store.get_artifact(other, "excitations"), np.zeros(4))
+    assert [j.id for j in store.list()] == [other, waiting]
+    with pytest.raises(JobStateError, match="queued"):
+        store.delete(waiting)
+    assert store.claim_next() is not None
+    with pytest.raises(JobStateError, match="running"):
+        store.delete(waiting)
+    assert store.get(waiting).status is JobStatus.RUNNING
+
+
+def test_out_of_range_arguments_read_as_nothing(store: JobStore) -> None:
+    job_id = store.submit(spec("a"))
+    store.record_iteration(job_id, {"iteration": 1})
+    assert store.iterations(job_id, after=2**63) == []
+    assert [r["iteration"] for r in store.iterations(job_id, after=-(2**63))] == [1]
+    assert store.iterate(job_id, 2**63) is None and store.iterate(job_id, -1) is None
+    for odd in ("a\x00b", "x" * 40, ""):
+        with pytest.raises(UnknownJobError):
+            store.get(odd)
+
+
+def _raw_job(sql_store: SqlJobStore, job_id: str, **values: Any) -> None:
+    row = {"id": job_id, "name": job_id, "spec": spec("ok").model_dump_json(),
+           "status": "queued", "created_at": 1.0, "message": "", "cancel_requested": False,
+           **values}
+    with sql_store.engine.begin() as conn:
+        conn.execute(sa.insert(jobs).values(**row))
+
+
+def test_rows_that_no_longer_parse_read_as_invalid(sql_store: SqlJobStore) -> None:
+    good = sql_store.submit(spec("good"))
+    nulled = json.loads(spec("old").model_dump_json())
+    nulled["optimizer"]["ftol"] = None  # what Infinity became when an older version stored it
+    bad = {"poison": dict(spec=json.dumps(nulled)), "paused": dict(status="paused"),
+           "result": dict(status="converged", result="[1, 2"),
+           "notspec": dict(status="failed", spec="{"),
+           "when": dict(status="cancelled", created_at=math.inf)}
+    for job_id, values in bad.items():
+        _raw_job(sql_store, job_id, **values)
+    jobs_read = {j.id: j for j in sql_store.list()}
+    assert jobs_read[good].status is JobStatus.QUEUED
+    for job_id in bad:
+        job = jobs_read[job_id]
+        assert job.status is JobStatus.INVALID and job.parsed_spec is None
+        assert job.error is not None and "does not parse" in job.error
+        assert sql_store.get(job_id).status is JobStatus.INVALID
+    assert "optimizer.ftol" in jobs_read["poison"].error  # type: ignore[operator]
+    assert "paused" in jobs_read["paused"].error  # type: ignore[operator]
+    assert [j.id for j in sql_store.list(JobStatus.INVALID)] == list(bad)
+    assert sql_store.count(JobStatus.INVALID) == len(bad)
+    assert [j.id for j in sql_store.list(JobStatus.QUEUED)] == [good]  # "poison" reads invalid
+    assert sql_store.counts()["invalid"] >= 1  # "paused" is counted as invalid
+    # a coordinator never claims one: the poison row is marked invalid and skipped
+    claimed = sql_store.claim_next()
+    assert claimed is not None and claimed.id == good
+    assert sql_store.claim_next() is None
+    with sql_store.engine.connect() as conn:
+        assert conn.execute(sa.select(jobs.c.status).where(jobs.c.id == "poison")).scalar() \
+            == "invalid"
+    for job_id in bad:
+        with pytest.raises(JobStateError):
+            sql_store.request_cancel(job_id)
+        with pytest.raises(JobStateError):
+            sql_store.requeue(job_id)
+        sql_store.delete(job_id)
+    assert [j.id for j in sql_store.list()] == [good]
+
+
+def test_an_iteration_row_that_no_longer_parses_reads_as_such(sql_store: SqlJobStore) -> None:
+    job_id = sql_store.submit(spec("a"))
+    sql_store.record_iteration(job_id, {"iteration": 1, "objective": -0.1})
+    with sql_store.engine.begin() as conn:
+        conn.execute(sa.insert(iterations).values(job_id=job_id, iteration=2, objective=-0.2,
+                                                  extra="{broken"))
+    first, second = sql_store.iterations(job_id)
+    assert first == {"iteration": 1, "objective": -0.1}
+    assert second["iteration"] == 2 and second["objective"] == -0.2 and "invalid" in second
