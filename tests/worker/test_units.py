@@ -10,11 +10,12 @@ import pytest
 
 from msk_services.evaluators import Batch, Evaluation
 from msk_services.problem import Outcome
+from msk_services.spec import ProblemSpec
 from msk_worker.celery_app import create_app
 from msk_worker.codec import decode_batch, decode_evaluations, encode_batch, encode_evaluations
 from msk_worker.evaluator import CeleryEvaluator
 from msk_worker.settings import SettingsError, WorkerSettings
-from msk_worker.tasks import evaluate_payload
+from msk_worker.tasks import Budget, evaluate_payload
 
 
 def _outcome(**kw: object) -> Outcome:
@@ -100,3 +101,58 @@ def test_an_unreachable_broker_is_named_without_its_password() -> None:
     settings = WorkerSettings(broker_url=f"redis://user:secret@127.0.0.1:{port}/0")
     with pytest.raises(SettingsError, match=rf"broker at redis://user:\*\*\*@127.0.0.1:{port}/0"):
         settings.check_broker(timeout_s=0.5)
+
+
+def _micro() -> ProblemSpec:
+    return ProblemSpec(name="micro", nodes=2, node_spacing_s=0.05, time_limit_s=0.1)
+
+
+@pytest.mark.parametrize(("batch", "budget", "says"), [
+    (encode_batch(Batch(np.full((2, 54), 0.5))), Budget(100, 10), "500 integration steps"),
+    (encode_batch(Batch(np.full((11, 54), 0.5))), Budget(15_000, 10), "11 simulations"),
+    (encode_batch(Batch(np.full((2, 27), 0.5))), Budget(), "27 columns"),
+    ({"controls": {"shape": [2, 54], "b64": "AAAA"}}, Budget(), "does not match"),
+    ({"controls": {"shape": [10**9, 54], "b64": "AAAA"}}, Budget(), "10**9"),
+    ({"controls": {"shape": "x", "b64": ""}}, Budget(), "shape"),
+    ({"controls": "x"}, Budget(), ""),
+    ({}, Budget(), "controls"),
+])
+def test_a_message_over_the_budget_or_malformed_is_refused_with_a_reason(
+        batch: dict[str, object], budget: Budget, says: str) -> None:
+    out = evaluate_payload(_micro().model_dump_json(), batch, threads=1, budget=budget)
+    assert set(out) == {"error", "kind"}, out
+    assert says.replace("10**9", str(10**9)) in out["error"], out
+    if "integration steps" in says:
+        assert out["kind"] == "BudgetError" and "MSK_MAX_STEPS_PER_SIMULATION" in out["error"]
+    assert evaluate_payload("not json", batch, threads=1)["kind"] == "ValidationError"
+    assert evaluate_payload(b"{}", "x", threads=1)["kind"] == "BudgetError"  # type: ignore[arg-type]
+
+
+def test_the_budgets_come_from_the_environment() -> None:
+    s = WorkerSettings.from_env({"MSK_MAX_STEPS_PER_SIMULATION": "100",
+                                 "MSK_MAX_SIMULATIONS_PER_MESSAGE": "7"})
+    assert (s.max_steps_per_simulation, s.max_simulations_per_message) == (100, 7)
+    assert WorkerSettings.from_env(s.to_env()) == s
+    with pytest.raises(SettingsError, match="max_steps_per_simulation"):
+        WorkerSettings(max_steps_per_simulation=0)
+    ev = CeleryEvaluator(create_app(s), workers=1, max_message_sims=7)
+    parts = ev.split(50)
+    assert max(len(p) for p in parts) <= 7
+    assert np.array_equal(np.sort(np.concatenate(parts)), np.arange(50))
+    assert CeleryEvaluator.connect(s).max_message_sims == 7
+
+
+def test_a_tls_broker_checks_certificates_unless_told_otherwise() -> None:
+    import ssl
+
+    conf = create_app(WorkerSettings(broker_url="rediss://h:6380/0")).conf
+    assert conf.broker_use_ssl == {"ssl_cert_reqs": ssl.CERT_REQUIRED}
+    assert conf.redis_backend_use_ssl == {"ssl_cert_reqs": ssl.CERT_REQUIRED}
+    url = "rediss://:pw@h:6380/0?ssl_ca_certs=/etc/ca.pem&ssl_cert_reqs=optional"
+    conf = create_app(WorkerSettings(broker_url=url, result_backend="redis://h:6379/1")).conf
+    assert conf.broker_use_ssl == {"ssl_cert_reqs": ssl.CERT_OPTIONAL,
+                                   "ssl_ca_certs": "/etc/ca.pem"}
+    assert not conf.get("redis_backend_use_ssl")
+    assert not create_app(WorkerSettings()).conf.get("broker_use_ssl")
+    with pytest.raises(SettingsError, match="ssl_cert_reqs"):
+        WorkerSettings(broker_url="rediss://h:6380/0?ssl_cert_reqs=maybe")

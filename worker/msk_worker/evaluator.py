@@ -80,14 +80,16 @@ class CeleryEvaluator:
     most ``max_attempts`` times; ``timeout_s`` bounds one ``evaluate`` call, and
     ``outage_s`` how long the broker may be unreachable within it (what was
     pending when it comes back is sent again: a restarted Redis may have lost it);
-    results are polled every ``poll_s`` at first, every 50 ms at most.
+    results are polled every ``poll_s`` at first, every 50 ms at most; no message
+    holds more than ``max_message_sims`` simulations (the workers' budget,
+    ``MSK_MAX_SIMULATIONS_PER_MESSAGE``).
     """
 
     def __init__(self, app: Celery, *, queue: str | None = None, workers: int | None = None,
                  message_s: float = 2.0, messages_per_worker: int = 2, late_factor: float = 3.0,
                  min_late_s: float = 10.0, first_late_s: float = 120.0, max_attempts: int = 4,
                  timeout_s: float = 3600.0, outage_s: float = 300.0,
-                 poll_s: float = 0.005) -> None:
+                 poll_s: float = 0.005, max_message_sims: int = 4096) -> None:
         if message_s <= 0 or late_factor <= 1 or max_attempts < 1 or poll_s <= 0:
             raise ValueError("message_s and poll_s must be > 0, late_factor > 1, "
                              "max_attempts >= 1")
@@ -105,6 +107,7 @@ class CeleryEvaluator:
         self.timeout_s = timeout_s
         self.outage_s = outage_s
         self.poll_s = poll_s
+        self.max_message_sims = max(1, max_message_sims)
         self.stats = DispatchStats()
         self._sim_s: float | None = None  # thread-seconds per simulation, running mean
         self._threads = 1  # threads per worker process, as reported
@@ -120,6 +123,7 @@ class CeleryEvaluator:
         """An evaluator on an app of its own for ``settings`` (closed with it)."""
         from msk_worker.celery_app import create_app
 
+        options.setdefault("max_message_sims", settings.max_simulations_per_message)
         ev = cls(create_app(settings), queue=settings.queue, **options)
         ev._owns_app = True
         return ev
@@ -136,6 +140,7 @@ class CeleryEvaluator:
         else:
             least = max(1, math.ceil(self.message_s * self._threads / self._sim_s))
             count = max(1, min(most, nsim // least))
+        count = min(nsim, max(count, math.ceil(nsim / self.max_message_sims)))
         return [np.arange(j, nsim, count) for j in range(count)]
 
     def _lateness(self, msg: _Message) -> float:

@@ -15,15 +15,28 @@ Environment (all optional except the broker where there is no local Redis):
   timeout (``MSK_VISIBILITY_TIMEOUT_S``, default 3600 s) so that a message
   still being worked on is never handed to a second worker by the broker.
 - ``MSK_RESULT_EXPIRES_S``: results left uncollected expire after this (3600 s).
+- ``MSK_MAX_STEPS_PER_SIMULATION``: a worker refuses a message whose spec asks for
+  more integration steps per simulation (``time_limit_s / model.timestep_s``) than
+  this (15 000, the API's default budget); ``MSK_MAX_SIMULATIONS_PER_MESSAGE``: or
+  more simulations in one message than this (4096; the coordinator splits batches
+  to fit). Workers check every message, whoever sent it.
+
+Broker TLS: a ``rediss://`` URL verifies the server's certificate unless it says
+otherwise (``ssl_cert_reqs=required`` is the default here, for the broker and the
+result backend alike; ``ssl_ca_certs=/path/ca.pem`` names the CA, ``ssl_certfile``
+and ``ssl_keyfile`` a client certificate). Passwords belong in the URL in the
+environment (``MSK_BROKER_URL``), never on a command line, where ``ps`` shows them.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import ssl
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
+from urllib.parse import parse_qsl, urlsplit
 
 DEFAULT_BROKER = "redis://127.0.0.1:6379/0"
 DEFAULT_QUEUE = "msk.simulations"
@@ -39,6 +52,28 @@ def _redact(url: str) -> str:
     return re.sub(r"://([^:/@]*):[^@/]*@", r"://\1:***@", url)
 
 
+_CERT_REQS = {"required": ssl.CERT_REQUIRED, "optional": ssl.CERT_OPTIONAL,
+              "none": ssl.CERT_NONE, "cert_required": ssl.CERT_REQUIRED,
+              "cert_optional": ssl.CERT_OPTIONAL, "cert_none": ssl.CERT_NONE}
+_TLS_FILES = ("ssl_ca_certs", "ssl_certfile", "ssl_keyfile")
+
+
+def tls_options(url: str) -> dict[str, Any] | None:
+    """The TLS options of a ``rediss://`` URL for Celery (``broker_use_ssl``,
+    ``redis_backend_use_ssl``): certificates are checked unless the URL's
+    ``ssl_cert_reqs`` says otherwise; None for a URL without TLS."""
+    parts = urlsplit(url)
+    if parts.scheme != "rediss":
+        return None
+    query = dict(parse_qsl(parts.query))
+    reqs = query.get("ssl_cert_reqs", "required")
+    if reqs.lower() not in _CERT_REQS:
+        raise SettingsError(f"ssl_cert_reqs must be required, optional or none, got {reqs!r}")
+    options: dict[str, Any] = {"ssl_cert_reqs": _CERT_REQS[reqs.lower()]}
+    options.update({k: query[k] for k in _TLS_FILES if query.get(k)})
+    return options
+
+
 @dataclass(frozen=True)
 class WorkerSettings:
     """Everything a worker or a coordinator needs to reach the others."""
@@ -51,6 +86,8 @@ class WorkerSettings:
     task_time_limit_s: float = 600.0
     visibility_timeout_s: float = 3600.0
     result_expires_s: float = 3600.0
+    max_steps_per_simulation: int = 15_000
+    max_simulations_per_message: int = 4096
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -71,6 +108,12 @@ class WorkerSettings:
                 f"half of visibility_timeout_s ({self.visibility_timeout_s})")
         if self.result_expires_s <= 0:
             raise SettingsError("result_expires_s must be positive")
+        for name in ("max_steps_per_simulation", "max_simulations_per_message"):
+            if getattr(self, name) < 1:
+                raise SettingsError(f"{name} must be >= 1, got {getattr(self, name)}")
+        for url in (self.broker_url, self.result_backend):
+            if url is not None:
+                tls_options(url)  # an unknown ssl_cert_reqs is named now, not on first use
 
     @classmethod
     def from_env(cls, env: Mapping[str, str] | None = None, **overrides: Any) -> WorkerSettings:
@@ -86,7 +129,9 @@ class WorkerSettings:
         numbers = {"threads": ("MSK_WORKER_THREADS", int),
                    "task_time_limit_s": ("MSK_TASK_TIME_LIMIT_S", float),
                    "visibility_timeout_s": ("MSK_VISIBILITY_TIMEOUT_S", float),
-                   "result_expires_s": ("MSK_RESULT_EXPIRES_S", float)}
+                   "result_expires_s": ("MSK_RESULT_EXPIRES_S", float),
+                   "max_steps_per_simulation": ("MSK_MAX_STEPS_PER_SIMULATION", int),
+                   "max_simulations_per_message": ("MSK_MAX_SIMULATIONS_PER_MESSAGE", int)}
         for attr, (var, kind) in numbers.items():
             if env.get(var):
                 try:
@@ -101,7 +146,9 @@ class WorkerSettings:
         env = {"MSK_BROKER_URL": self.broker_url, "MSK_QUEUE": self.queue,
                "MSK_TASK_TIME_LIMIT_S": repr(self.task_time_limit_s),
                "MSK_VISIBILITY_TIMEOUT_S": repr(self.visibility_timeout_s),
-               "MSK_RESULT_EXPIRES_S": repr(self.result_expires_s)}
+               "MSK_RESULT_EXPIRES_S": repr(self.result_expires_s),
+               "MSK_MAX_STEPS_PER_SIMULATION": str(self.max_steps_per_simulation),
+               "MSK_MAX_SIMULATIONS_PER_MESSAGE": str(self.max_simulations_per_message)}
         if self.result_backend:
             env["MSK_RESULT_BACKEND"] = self.result_backend
         if self.namespace:
@@ -141,6 +188,12 @@ class WorkerSettings:
         if self.namespace:
             transport["global_keyprefix"] = self.key_prefix
             backend_transport["global_keyprefix"] = self.key_prefix
+        tls: dict[str, Any] = {}
+        broker_tls, backend_tls = tls_options(self.broker_url), tls_options(self.backend_url)
+        if broker_tls is not None:  # kombu would otherwise skip the certificate check
+            tls["broker_use_ssl"] = broker_tls
+        if backend_tls is not None:  # Celery's backend would otherwise refuse to start
+            tls["redis_backend_use_ssl"] = backend_tls
         return {
             "broker_url": self.broker_url,
             "result_backend": self.backend_url,
@@ -169,5 +222,6 @@ class WorkerSettings:
             "task_track_started": False,
             "worker_send_task_events": False,
             "worker_cancel_long_running_tasks_on_connection_loss": True,
+            **tls,
             **dict(self.extra),
         }

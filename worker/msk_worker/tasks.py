@@ -5,13 +5,22 @@ comes back as small results: outcomes, and saved states only when the batch
 asks for them (the nominal). Each worker process keeps one LocalEvaluator on
 its threads, and problem_for keeps one model per model configuration, so the
 model is built once per process, on the first message that needs it.
+
+A worker trusts no message: anyone who reaches the broker can queue one. Before
+any model is built, a message is refused (an ``error`` of kind ``BudgetError``)
+when its spec asks for more integration steps per simulation, or its batch for more
+simulations, than this worker's budget (``WorkerSettings``), or when its arrays do
+not match their declared shapes and the spec's unknowns.
 """
 
 from __future__ import annotations
 
+import binascii
+import math
 import os
 import socket
 import time
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
@@ -27,28 +36,73 @@ THREADS_COMMAND = "msk_threads"
 """The remote-control command a worker answers with its simulation threads per process."""
 
 
+@dataclass(frozen=True)
+class Budget:
+    """What one message may ask of a worker."""
+
+    max_steps_per_simulation: int = 15_000
+    max_simulations_per_message: int = 4096
+
+
+class BudgetError(ValueError):
+    """A message over this worker's budget, or whose arrays are not what they say."""
+
+
 @lru_cache(maxsize=16)
 def _spec(spec_json: str) -> ProblemSpec:
     return ProblemSpec.model_validate_json(spec_json)
 
 
-def evaluate_payload(spec_json: str, batch: Payload, *, threads: int) -> Payload:
+def check_budget(spec: ProblemSpec, batch: Payload, budget: Budget) -> None:
+    """Raise ``BudgetError`` saying why, for a message this worker must not run."""
+    steps = spec.time_limit_s / spec.model.timestep_s
+    if steps > budget.max_steps_per_simulation:
+        raise BudgetError(
+            f"refused: time_limit_s / model.timestep_s = {steps:.0f} integration steps per "
+            f"simulation; this worker allows {budget.max_steps_per_simulation} "
+            "(MSK_MAX_STEPS_PER_SIMULATION)")
+    controls = batch["controls"]
+    shape = controls["shape"]
+    if not (isinstance(shape, list) and len(shape) == 2
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)):
+        raise BudgetError(f"refused: controls must be a (simulations, unknowns) array, "
+                          f"not of shape {shape!r}")
+    nsim, nx = shape
+    if nsim > budget.max_simulations_per_message:
+        raise BudgetError(f"refused: {nsim} simulations in one message; this worker allows "
+                          f"{budget.max_simulations_per_message} "
+                          "(MSK_MAX_SIMULATIONS_PER_MESSAGE)")
+    if nx != spec.n_unknowns:
+        raise BudgetError(f"refused: controls have {nx} columns; the spec has "
+                          f"{spec.n_unknowns} unknowns")
+    text = controls["b64"]
+    if not isinstance(text, str) or len(text) != 4 * math.ceil(8 * nsim * nx / 3):
+        raise BudgetError("refused: the controls' data does not match their shape")
+
+
+def evaluate_payload(spec_json: str, batch: Payload, *, threads: int,
+                     budget: Budget | None = None) -> Payload:
     """Outcomes of ``batch`` for the spec in ``spec_json`` on ``threads`` threads.
 
     Returns {"evaluations", "sim_s", "load_s", "wall_s", "threads", "pid", "host"} (load_s:
     building the model, on a process's first message of it), or {"error",
-    "kind"} for a batch or spec that cannot be evaluated (retried by no one).
+    "kind"} for a batch or spec that cannot be evaluated or is over ``budget``
+    (default ``Budget()``; retried by no one).
     """
     t0 = time.perf_counter()
     try:
+        if not isinstance(spec_json, str) or not isinstance(batch, dict):
+            raise BudgetError("refused: a message is (spec JSON, batch payload)")
         spec = _spec(spec_json)
+        check_budget(spec, batch, budget or Budget())
         b = decode_batch(batch)
         problem_for(spec).equilibrium_state  # noqa: B018  (the model, built once per process)
         t1 = time.perf_counter()
         if threads not in _EVALUATORS:
             _EVALUATORS[threads] = LocalEvaluator(threads)
         evs = _EVALUATORS[threads].evaluate(spec, b)
-    except (EvaluationError, ValueError, KeyError) as exc:
+    except (EvaluationError, ValueError, KeyError, TypeError, IndexError, AttributeError,
+            binascii.Error) as exc:
         return {"error": str(exc), "kind": type(exc).__name__}
     t2 = time.perf_counter()
     return {"evaluations": encode_evaluations(evs), "sim_s": t2 - t1, "load_s": t1 - t0,
@@ -56,9 +110,10 @@ def evaluate_payload(spec_json: str, batch: Payload, *, threads: int) -> Payload
             "host": socket.gethostname()}
 
 
-def register(app: Celery, *, threads: int | None) -> None:
+def register(app: Celery, *, threads: int | None, budget: Budget | None = None) -> None:
     """Register the evaluation task on ``app``; ``threads`` None: the process's
-    cores divided by the worker's concurrency (decided when the worker starts)."""
+    cores divided by the worker's concurrency (decided when the worker starts);
+    every message is checked against ``budget`` (default ``Budget()``)."""
     from celery.signals import worker_init
 
     chosen: dict[str, int | None] = {"threads": threads}
@@ -79,4 +134,5 @@ def register(app: Celery, *, threads: int | None) -> None:
 
     @app.task(name=TASK_NAME, bind=True, shared=False, acks_late=True, ignore_result=False)
     def evaluate_batch(self: Any, spec_json: str, batch: Payload) -> Payload:
-        return evaluate_payload(spec_json, batch, threads=chosen["threads"] or 1)
+        return evaluate_payload(spec_json, batch, threads=chosen["threads"] or 1,
+                                budget=budget)
