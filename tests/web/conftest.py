@@ -24,7 +24,7 @@ from tests.api.server import Server as ServeProcess
 ROOT = Path(__file__).resolve().parents[2]
 SHOTS = ROOT / "test-artifacts" / "screenshots"
 CHROMIUM = Path("/usr/bin/chromium")
-TERMINAL = {"converged", "iteration_limit", "cancelled", "failed"}
+TERMINAL = {"converged", "iteration_limit", "cancelled", "failed", "invalid"}
 
 # A job of about ten seconds of compute per iteration on a small machine: the paper's
 # full problem (16 nodes, 300 iterations) is far too slow for a test.
@@ -35,6 +35,7 @@ QUICK: dict[str, Any] = {"nodes": 4, "node_spacing_s": 0.08, "optimizer": {"max_
 class Server:
     url: str
     log: Path
+    database_url: str = ""
     jobs: dict[str, str] = field(default_factory=dict)
     """Jobs the tests share, by role ("form": submitted from the form, "slow-rise": its
     comparison)."""
@@ -81,7 +82,7 @@ class Server:
 def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     process = ServeProcess(tmp_path_factory.mktemp("msk-web") / "data").start()
     try:
-        yield Server(url=process.url, log=process.log)
+        yield Server(url=process.url, log=process.log, database_url=process.database_url)
     finally:
         process.stop()
 

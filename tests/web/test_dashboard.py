@@ -11,8 +11,12 @@ from __future__ import annotations
 import json
 import re
 import time
+import urllib.error
 from typing import Any
 
+import sqlalchemy as sa
+
+from msk_services.sqlstore import jobs
 from tests.web.conftest import (
     ROOT,
     SHOTS,
@@ -287,3 +291,71 @@ def test_phone_width_has_no_horizontal_overflow(server: Server, browser: Any,
     finally:
         page.context.close()
     assert not console.unexpected(), console.unexpected()
+
+
+def test_delete_asks_first_then_removes_the_job(server: Server, page: Any) -> None:
+    """Delete a finished job from its page: dismissing the question keeps it, accepting
+    removes it and goes back to the list, where it is gone."""
+    job_id = server.submit("web-delete", optimizer={"max_iterations": 1})
+    server.api("POST", f"/jobs/{job_id}/cancel")
+    server.wait_finished(job_id)
+    page.goto(f"{server.url}/#/jobs/{job_id}/progress")
+    asked: list[str] = []
+
+    def answer(accept: bool) -> Any:
+        def on_dialog(dialog: Any) -> None:
+            asked.append(dialog.message)
+            dialog.accept() if accept else dialog.dismiss()
+        return on_dialog
+
+    page.once("dialog", answer(False))
+    page.locator("#delete-job").click()
+    assert asked and job_id in asked[0] and "cannot be undone" in asked[0]
+    assert server.api("GET", f"/jobs/{job_id}")["id"] == job_id  # still there
+    page.once("dialog", answer(True))
+    page.locator("#delete-job").click()
+    page.wait_for_url(re.compile(r"#/$"))
+    page.wait_for_selector("#jobs-table tbody tr")
+    assert page.locator(f"tr[data-job='{job_id}']").count() == 0
+    try:
+        server.api("GET", f"/jobs/{job_id}")
+        raise AssertionError("the job is still there")
+    except urllib.error.HTTPError as exc:
+        assert exc.code == 404
+
+
+def test_an_invalid_job_is_listed_with_its_error_and_can_be_deleted(server: Server,
+                                                                     page: Any) -> None:
+    """A row an older version stored (its spec has null for Infinity, its name a U+202E)
+    shows as invalid, with the error and its name as it reads, and can be deleted."""
+    spec = {"name": "old\u202ecod.exe", "nodes": 2, "optimizer": {"ftol": None}}
+    engine = sa.create_engine(server.database_url)
+    try:
+        with engine.begin() as conn:
+            conn.execute(sa.insert(jobs).values(
+                id="webinvalid01", name=spec["name"], spec=json.dumps(spec),
+                status="iteration_limit", created_at=time.time(), message="",
+                cancel_requested=False, updated_at=time.time()))
+    finally:
+        engine.dispose()
+    page.goto(f"{server.url}/#/")
+    row = page.locator("tr[data-job='webinvalid01']")
+    row.wait_for()
+    assert row.locator(".badge").get_attribute("data-status") == "invalid"
+    assert "optimizer.ftol" in row.locator(".job-error").inner_text()
+    assert row.locator("a").first.inner_text() == "oldcod.exe"  # no bidi override
+    page.select_option("#status-filter", "invalid")
+    page.wait_for_function("[...document.querySelectorAll('#jobs-table tbody tr[data-job]')]"
+                           ".every((r) => r.querySelector('.badge').dataset.status === "
+                           "'invalid')")
+    shot(page, "09-invalid-job")
+    page.goto(f"{server.url}/#/jobs/webinvalid01")
+    page.wait_for_selector("#delete-job")
+    assert badge_status(page) == "invalid"
+    assert page.locator("#cancel-job, #resume-job").count() == 0
+    assert "no longer parses" in page.locator("#job-meta").inner_text()
+    page.once("dialog", lambda d: d.accept())
+    page.locator("#delete-job").click()
+    page.wait_for_url(re.compile(r"#/$"))
+    page.wait_for_selector("#jobs-table tbody tr")
+    assert page.locator("tr[data-job='webinvalid01']").count() == 0

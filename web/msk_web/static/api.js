@@ -78,4 +78,7 @@ export function loadStyle(href) {
   }
 }
 
-export const TERMINAL = new Set(["converged", "stalled", "iteration_limit", "cancelled", "failed"]);
+// every status but queued and running; an invalid job (its stored record no longer parses)
+// can only be deleted
+export const TERMINAL = new Set(["converged", "stalled", "iteration_limit", "cancelled", "failed",
+  "invalid"]);

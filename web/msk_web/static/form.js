@@ -2,7 +2,7 @@
 // editable, the API's 422 messages shown next to their fields.
 
 import { ApiError, api, errorText } from "./api.js";
-import { h, toast } from "./util.js";
+import { displayName, h, toast } from "./util.js";
 
 /** The editable fields: spec path, label, unit, input type, hint. */
 const FIELDS = [
@@ -55,8 +55,9 @@ export async function renderForm(view, scope, query) {
   if (from) {
     try {
       const job = await api(`/jobs/${encodeURIComponent(from)}`, { signal: scope.signal });
+      if (!job.spec) throw new Error("its stored spec no longer parses");
       base = job.spec;
-      baseLabel = `job ${job.name} (${job.id})`;
+      baseLabel = `job ${displayName(job.name)} (${job.id})`;
     } catch (e) { toast(`could not load job ${from}: ${errorText(e)}`); }
   }
 
@@ -190,7 +191,7 @@ export async function renderForm(view, scope, query) {
     submit.disabled = true;
     try {
       const job = await api("/jobs", { method: "POST", body: collect() });
-      toast(`submitted ${job.name} (${job.id})`);
+      toast(`submitted ${displayName(job.name)} (${job.id})`);
       location.hash = `#/jobs/${job.id}`;
     } catch (e) {
       if (e instanceof ApiError && e.status === 422 && Array.isArray(e.detail)) showErrors(e.detail);

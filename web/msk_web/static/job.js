@@ -2,7 +2,7 @@
 
 import { ApiError, TERMINAL, api, errorText } from "./api.js";
 import { COLORS, joinSeries, linePlot } from "./plots.js";
-import { badge, clear, duration, h, num, progressBar, sig, stat, toast, when } from "./util.js";
+import { badge, clear, displayName, duration, h, num, progressBar, sig, stat, toast, when } from "./util.js";
 
 const TABS = [["progress", "Progress"], ["results", "Results"], ["replay", "3D replay"]];
 
@@ -33,7 +33,7 @@ export async function renderJob(view, scope, id, tab, query) {
     tabs, body);
 
   function renderHeader() {
-    title.textContent = job.name;
+    title.textContent = displayName(job.name);
     clear(badgeSlot).append(badge(job.status,
       job.cancel_requested && !TERMINAL.has(job.status) ? "cancel requested" : null));
     clear(actions);
@@ -51,7 +51,10 @@ export async function renderJob(view, scope, id, tab, query) {
         act("resume", v ? { max_iterations: Number(v) } : undefined);
       } }, "Resume"));
     }
-    actions.append(h("a", { class: "button", href: `#/new?from=${job.id}` }, "Duplicate"));
+    if (job.spec) actions.append(h("a", { class: "button", href: `#/new?from=${job.id}` }, "Duplicate"));
+    if (TERMINAL.has(job.status)) {
+      actions.append(h("button", { class: "danger", id: "delete-job", onclick: remove }, "Delete"));
+    }
     clear(meta).append(...[
       h("dt", {}, "Job id"), h("dd", { class: "mono" }, job.id),
       h("dt", {}, "Created"), h("dd", {}, when(job.created_at),
@@ -61,6 +64,18 @@ export async function renderJob(view, scope, id, tab, query) {
       job.message ? [h("dt", {}, "Message"), h("dd", {}, job.message)] : null,
       job.error ? [h("dt", {}, "Error"), h("dd", { class: "form-error" }, job.error)] : null,
     ].flat().filter(Boolean));
+  }
+
+  async function remove() {
+    const n = job.iterations_done;
+    const ask = `Delete job “${displayName(job.name)}” (${job.id}) with its ${n} iteration`
+      + `${n === 1 ? "" : "s"} and results? This cannot be undone.`;
+    if (!window.confirm(ask)) return;
+    try {
+      await api(`/jobs/${job.id}`, { method: "DELETE" });
+      toast(`deleted job ${job.id}`);
+      location.hash = "#/";
+    } catch (e) { toast(errorText(e), 6000); }
   }
 
   async function act(what, payload) {
@@ -355,16 +370,16 @@ export async function renderJob(view, scope, id, tab, query) {
     const picker = h("select", { id: "compare-select", "aria-label": "compare with job" },
       h("option", { value: "" }, "— none —"),
       candidates.map((j) => h("option", { value: j.id, selected: j.id === page.vs },
-        `${j.name} · ${num(j.best_jump_height_m, 3)} m · ${j.id}`)));
+        `${displayName(j.name)} · ${num(j.best_jump_height_m, 3)} m · ${j.id}`)));
     picker.addEventListener("change", () => {
       location.hash = `#/jobs/${job.id}/results${picker.value ? `?vs=${picker.value}` : ""}`;
     });
 
     const s = result.summary || {};
     const legend = h("div", { class: "legend-row" },
-      h("span", {}, h("span", { class: "swatch", style: { borderColor: COLORS.main } }), `this job (${job.name})`),
+      h("span", {}, h("span", { class: "swatch", style: { borderColor: COLORS.main } }), `this job (${displayName(job.name)})`),
       other ? h("span", {}, h("span", { class: "swatch dash", style: { borderColor: COLORS.second } }),
-        `compared: ${other.job.name} (${other.job.id})`) : null,
+        `compared: ${displayName(other.job.name)} (${other.job.id})`) : null,
       h("span", {}, h("span", { class: "swatch dash", style: { borderColor: "#7a8594" } }), "lift-off"));
 
     const summary = h("div", { class: "stats", id: "result-summary" },
@@ -445,8 +460,8 @@ export async function renderJob(view, scope, id, tab, query) {
       h("div", { class: "panel" }, h("h2", {}, "Figure 11 · Vertical motion of the centre of mass"), fig11));
     const overlay = async (parent, id, title, yLabel, pick, extra = {}) => {
       const tabs = traces.map((t) => [t.time, pick(t)]);
-      const series = [{ label: job.name, color: COLORS.main, width: 2 }];
-      if (other) series.push({ label: other.job.name, color: COLORS.second, dash: [6, 3], width: 1.6 });
+      const series = [{ label: displayName(job.name), color: COLORS.main, width: 2 }];
+      if (other) series.push({ label: displayName(other.job.name), color: COLORS.second, dash: [6, 3], width: 1.6 });
       return keep(await linePlot(parent, { id, title, yLabel, xLabel: "time (s)", xName: "time (s)",
         series, data: await joinSeries(tabs), markers, sync: "traj", height: 200, ...extra }));
     };
@@ -581,7 +596,8 @@ function nearlyFlat(arr) {
 }
 
 function specLine(job) {
-  const s = job.spec || {};
+  if (!job.spec) return "its stored spec no longer parses (see the error); it can only be deleted";
+  const s = job.spec;
   const m = s.model || {};
   const o = s.optimizer || {};
   const scale = Object.entries(m.strength_scale || {}).map(([k, v]) => `${k}×${v}`).join(", ");

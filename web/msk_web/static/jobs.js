@@ -1,9 +1,10 @@
 // The jobs list: status, progress, best jump height; refreshed every few seconds.
 
-import { api, errorText } from "./api.js";
-import { badge, clear, duration, h, num, progressBar, when } from "./util.js";
+import { TERMINAL, api, errorText } from "./api.js";
+import { badge, clear, displayName, duration, h, num, progressBar, when } from "./util.js";
 
-const STATUSES = ["", "queued", "running", "converged", "stalled", "iteration_limit", "cancelled", "failed"];
+const STATUSES = ["", "queued", "running", "converged", "stalled", "iteration_limit", "cancelled", "failed",
+  "invalid"];
 
 export async function renderJobs(view, scope) {
   let filter = "";
@@ -57,11 +58,12 @@ export async function renderJobs(view, scope) {
 function row(j) {
   const go = () => { location.hash = `#/jobs/${j.id}`; };
   return h("tr", { class: "link", "data-job": j.id, onclick: go },
-    h("td", {}, h("a", { href: `#/jobs/${j.id}`, onclick: (e) => e.stopPropagation() }, j.name),
-      h("div", { class: "muted mono", style: { fontSize: ".75rem" } }, j.id)),
+    h("td", {}, h("a", { href: `#/jobs/${j.id}`, onclick: (e) => e.stopPropagation() }, displayName(j.name)),
+      h("div", { class: "muted mono", style: { fontSize: ".75rem" } }, j.id),
+      j.status === "invalid" && j.error ? h("div", { class: "form-error job-error" }, j.error) : null),
     h("td", {}, badge(j.status, j.cancel_requested && !isTerminal(j) ? "cancelling" : null)),
-    h("td", { class: "nowrap num-left" }, progressBar(j.iterations_done, j.max_iterations),
-      `${j.iterations_done} / ${j.max_iterations}`),
+    h("td", { class: "nowrap num-left" }, j.status === "invalid" ? "–" : [
+      progressBar(j.iterations_done, j.max_iterations), `${j.iterations_done} / ${j.max_iterations}`]),
     h("td", { class: "num" }, j.best_jump_height_m === null ? "–" : `${num(j.best_jump_height_m, 3)} m`),
     h("td", { class: "num hide-sm" }, j.last_objective === null ? "–" : num(j.last_objective, 4)),
     h("td", { class: "num hide-sm" }, duration(j.seconds_per_iteration)),
@@ -69,4 +71,4 @@ function row(j) {
     h("td", { class: "hide-sm" }, when(j.created_at)));
 }
 
-const isTerminal = (j) => ["converged", "stalled", "iteration_limit", "cancelled", "failed"].includes(j.status);
+const isTerminal = (j) => TERMINAL.has(j.status);

@@ -70,8 +70,17 @@ export function when(epoch) {
 
 const STATUS_LABEL = {
   queued: "queued", running: "running", converged: "converged", stalled: "stalled",
-  iteration_limit: "iteration limit", cancelled: "cancelled", failed: "failed",
+  iteration_limit: "iteration limit", cancelled: "cancelled", failed: "failed", invalid: "invalid",
 };
+
+// Bidirectional controls (U+202E and kin) make a name display other than it reads; the API
+// refuses them in new names, and names stored before are shown without them.
+const BIDI_CONTROLS = /[\u061c\u200e\u200f\u202a-\u202e\u2066-\u2069]/g;
+
+/** A job name as it may be shown: without bidirectional control characters. */
+export function displayName(name) {
+  return String(name ?? "").replace(BIDI_CONTROLS, "");
+}
 
 export function badge(status, extra) {
   return h("span", { class: `badge ${status}`, "data-status": status },
