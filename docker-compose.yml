@@ -66,6 +66,9 @@ services:
     environment:
       <<: *env
       MSK_API_TOKEN: ${MSK_API_TOKEN:-}
+      # Host names served besides localhost and 127.0.0.1 (comma-separated), e.g. the
+      # name this machine is reached by when the port is published beyond loopback
+      MSK_ALLOWED_HOSTS: ${MSK_ALLOWED_HOSTS:-}
     ports:
       - "127.0.0.1:${MSK_API_PORT:-8000}:8000"
     depends_on:

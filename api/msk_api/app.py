@@ -34,7 +34,7 @@ from msk_api.auth import require_token
 from msk_api.body import BodyLimit
 from msk_api.errors import http_error, validation_error
 from msk_api.events import EventHub, job_events
-from msk_api.hosts import AllowedHosts, default_hosts
+from msk_api.hosts import AllowedHosts, served_hosts
 from msk_api.origin import CrossSiteWrites
 from msk_api.runner import EmbeddedRunner
 from msk_api.schemas import (
@@ -206,9 +206,8 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
     if settings.api_token is None:
         app.add_middleware(CrossSiteWrites)
-    app.add_middleware(AllowedHosts, hosts=settings.allowed_hosts
-                       if settings.allowed_hosts is not None
-                       else default_hosts(settings.bind_host))
+    app.add_middleware(AllowedHosts,
+                       hosts=served_hosts(settings.allowed_hosts, settings.bind_host))
     app.add_exception_handler(RequestValidationError, validation_error)
     app.add_exception_handler(StarletteHTTPException, http_error)
 

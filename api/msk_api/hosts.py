@@ -3,9 +3,10 @@
 A page on ``evil.example`` whose DNS name is made to point at 127.0.0.1 (DNS
 rebinding) reaches a local server as a same-origin request; its ``Host`` header
 still says ``evil.example``, and that is refused (400). The hosts are
-``MSK_ALLOWED_HOSTS`` (comma-separated; ``*.example.org`` matches subdomains, ``*``
-everything), by default the loopback names and the address the server binds, as
-Jupyter does (docs/decisions/0024-who-may-write.md).
+the loopback names (always: a browser sends them only to a server on this machine)
+and ``MSK_ALLOWED_HOSTS`` (comma-separated; ``*.example.org`` matches subdomains,
+``*`` everything), by default the address the server binds, as Jupyter does
+(docs/decisions/0024-who-may-write.md).
 """
 
 from __future__ import annotations
@@ -35,10 +36,13 @@ def host_name(host: str) -> str:
     return name.rstrip(".")
 
 
-def default_hosts(bind: str | None) -> list[str]:
-    """The loopback names, the address ``bind`` and, when that is a wildcard
-    (0.0.0.0, ::), this machine's host name and the addresses it resolves to."""
+def served_hosts(configured: Iterable[str] | None, bind: str | None) -> list[str]:
+    """The loopback names and ``configured`` or, if that is None, the address ``bind``
+    and, when that is a wildcard (0.0.0.0, ::), this machine's host name and the
+    addresses it resolves to."""
     hosts = list(LOOPBACK)
+    if configured is not None:
+        return [*hosts, *configured]
     if bind is None:
         return hosts
     if bind not in _WILDCARD_BINDS:

@@ -22,9 +22,9 @@ class ApiSettings(BaseModel):
     broker_url: str | None = Field(None, description="set: distributed mode (Celery)")
     api_token: str | None = Field(None, description="bearer token for mutating requests")
     allowed_hosts: tuple[str, ...] | None = Field(
-        None, description="Host header names served (comma-separated in the environment; "
-                          "'*.example.org' for subdomains, '*' for any); default: the "
-                          "loopback names and the bind address")
+        None, description="Host header names served besides the loopback names "
+                          "(comma-separated in the environment; '*.example.org' for "
+                          "subdomains, '*' for any); default: the bind address")
     bind_host: str | None = Field(None, description="the address `msk serve` binds")
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest accepted request body")
     max_iterations: int = Field(2000, ge=1, description="largest iteration budget per job")

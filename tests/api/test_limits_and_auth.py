@@ -1,5 +1,6 @@
-"""A server with a token and a small queue: POST needs the bearer token, GET does not;
-a full queue answers 429 and takes the job once there is room."""
+"""A server with a token, a small queue and configured host names: POST and DELETE need
+the bearer token (scheme in any case), GET does not; a full queue answers 429 and takes
+the job once there is room; only the configured hosts and loopback names are served."""
 
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ TOKEN = "s3cret-token"
 @pytest.fixture(scope="module")
 def guarded(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     root: Path = tmp_path_factory.mktemp("guarded")
-    srv = Server(root / "data", env={"MSK_API_TOKEN": TOKEN, "MSK_MAX_QUEUED_JOBS": "1"})
+    srv = Server(root / "data", env={"MSK_API_TOKEN": TOKEN, "MSK_MAX_QUEUED_JOBS": "1",
+                                     "MSK_ALLOWED_HOSTS": "msk.example.org, *.lab.example"})
     yield srv.start()
     srv.stop()
 
@@ -66,3 +68,25 @@ def test_with_a_token_the_token_decides_not_the_origin(guarded: Server) -> None:
         evil = {"Origin": "http://evil.example", "Sec-Fetch-Site": "cross-site"}
         assert owner.post("/jobs/nosuchjob/cancel", headers=evil).status_code == 404
         assert anonymous.post("/jobs/nosuchjob/cancel", headers=evil).status_code == 401
+
+
+def test_only_the_configured_hosts_and_loopback_names_are_served(guarded: Server) -> None:
+    with guarded.client() as c:
+        for host, code in (("msk.example.org", 200), ("MSK.example.org:8443", 200),
+                           ("a.lab.example", 200), ("lab.example", 400),
+                           ("evil.example", 400), ("msk.example.org.evil.example", 400),
+                           (f"127.0.0.1:{guarded.port}", 200), ("localhost", 200), ("", 400)):
+            assert c.get("/health", headers={"Host": host}).status_code == code, host
+
+
+def test_a_server_bound_to_every_address_serves_this_machines_names() -> None:
+    import socket
+
+    from msk_api.hosts import AllowedHosts, served_hosts
+
+    hosts = served_hosts(None, "0.0.0.0")
+    assert {"localhost", "127.0.0.1", "::1", socket.gethostname().lower()} <= set(hosts)
+    assert served_hosts(None, "10.1.2.3")[-1] == "10.1.2.3"
+    assert served_hosts(["a.example"], "10.1.2.3")[-1] == "a.example"
+    guard = AllowedHosts(None, served_hosts(None, "::"))  # type: ignore[arg-type]
+    assert guard.allows("[::1]:8000") and not guard.allows("evil.example")

@@ -27,6 +27,10 @@ worker:
   # a message runs at most taskTimeLimitSeconds; a pod being stopped finishes it first
   taskTimeLimitSeconds: 600
   visibilityTimeoutSeconds: 3600
+  # what one message may ask of a worker, whoever sent it (the API refuses specs over the
+  # same step budget, so one value keeps them in agreement)
+  maxStepsPerSimulation: 15000
+  maxSimulationsPerMessage: 4096
   terminationGracePeriodSeconds: 660
   extraEnv: []
   nodeSelector: {}
@@ -44,6 +48,10 @@ api:
   enabled: true
   replicas: 1
   port: 8000
+  # Host names the API answers to besides localhost (MSK_ALLOWED_HOSTS, comma-separated;
+  # "*.example.org" for subdomains); empty: the pod's own name and addresses. Name the
+  # Service and the Ingress host to reach it through them.
+  allowedHosts: ""
   service:
     type: ClusterIP
     port: 80

@@ -48,4 +48,8 @@ app.kubernetes.io/instance: {{ .Release.Name }}
   value: {{ .Values.worker.taskTimeLimitSeconds | quote }}
 - name: MSK_VISIBILITY_TIMEOUT_S
   value: {{ .Values.worker.visibilityTimeoutSeconds | quote }}
+- name: MSK_MAX_STEPS_PER_SIMULATION
+  value: {{ .Values.worker.maxStepsPerSimulation | quote }}
+- name: MSK_MAX_SIMULATIONS_PER_MESSAGE
+  value: {{ .Values.worker.maxSimulationsPerMessage | quote }}
 {{- end -}}

@@ -36,10 +36,16 @@ spec:
                   name: {{ .Values.database.existingSecret | default (include "msk.fullname" .) }}
                   key: databaseUrl
                   optional: true
+            - name: MSK_ALLOWED_HOSTS
+              value: {{ .Values.api.allowedHosts | quote }}
           readinessProbe:
             httpGet:
               path: /health
               port: http
+              # the API answers only the hosts it is configured for (MSK_ALLOWED_HOSTS)
+              httpHeaders:
+                - name: Host
+                  value: localhost
           resources:
             {{- toYaml .Values.api.resources | nindent 12 }}
 ---
