@@ -13,6 +13,8 @@ from starlette.datastructures import Headers
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+_BODY_HEADERS = frozenset({b"content-length", b"transfer-encoding"})
+
 
 class BodyLimit:
     """Refuses bodies over ``limit`` bytes (413) and malformed Content-Length (400)."""
@@ -24,11 +26,11 @@ class BodyLimit:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
-        headers = Headers(scope=scope)
-        declared = headers.get("content-length")
-        if declared is None and "transfer-encoding" not in headers:
+        raw: list[tuple[bytes, bytes]] = list(scope.get("headers") or [])
+        if not any(k in _BODY_HEADERS for k, _ in raw):  # no body: a GET, an event stream
             await self.app(scope, receive, send)
             return
+        declared = Headers(raw=raw).get("content-length")
         if declared is not None:
             if not (declared.isascii() and declared.isdigit()):
                 await _error(400, "Content-Length is not a number")(scope, receive, send)

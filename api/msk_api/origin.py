@@ -67,7 +67,7 @@ class CrossSiteWrites:
         self.app = app
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] == "http":
+        if scope["type"] == "http" and scope["method"] not in SAFE_METHODS:
             reason = cross_site_reason(scope["method"], Headers(scope=scope))
             if reason is not None:
                 response = JSONResponse(

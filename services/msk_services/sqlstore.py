@@ -24,6 +24,7 @@ import time
 import uuid
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -154,6 +155,17 @@ def _time(value: Any, name: str, problems: list[str], *, required: bool = False
     return 0.0 if required else None
 
 
+@lru_cache(maxsize=256)
+def _parse_spec(text: str) -> ProblemSpec | str:
+    """The spec in ``text``, or why it does not parse (specs are frozen: shared safely;
+    a watched job's row is read every poll, its spec parsed once; 256 specs, at most
+    ~0.2 MB each with a full initial guess)."""
+    try:
+        return ProblemSpec.model_validate_json(text)
+    except ValidationError as exc:
+        return _spec_problem(exc)
+
+
 def job_from_row(row: Sequence[Any]) -> Job:
     """The ``Job`` of a jobs row (``_JOB_COLUMNS`` order); a row that does not parse
     gives a job with status ``invalid`` and the reasons in ``error``."""
@@ -165,13 +177,9 @@ def job_from_row(row: Sequence[Any]) -> Job:
     except ValueError:
         state = JobStatus.INVALID
         problems.append(f"status {status!r} is not one of {', '.join(JobStatus)}")
-    parsed: ProblemSpec | None = None
-    try:
-        parsed = ProblemSpec.model_validate_json(spec)
-    except ValidationError as exc:
-        problems.append(_spec_problem(exc))
-    except (TypeError, ValueError):
-        problems.append("spec: not JSON text")
+    parsed = _parse_spec(spec) if isinstance(spec, str) else "spec: not JSON text"
+    if isinstance(parsed, str):
+        problems.append(parsed)
     outcome: dict[str, Any] | None = None
     if result is not None:
         try:
@@ -197,7 +205,7 @@ def job_from_row(row: Sequence[Any]) -> Job:
                result=outcome, cancel_requested=bool(cancel),
                owner=owner if isinstance(owner, str) else None, error=error,
                heartbeat_at=times["heartbeat_at"], updated_at=times["updated_at"],
-               parsed_spec=None if problems else parsed)
+               parsed_spec=parsed if isinstance(parsed, ProblemSpec) and not problems else None)
 
 
 def _default_owner() -> str:
