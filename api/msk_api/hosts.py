@@ -14,7 +14,6 @@ from __future__ import annotations
 import socket
 from collections.abc import Iterable
 
-from starlette.datastructures import Headers
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
@@ -65,17 +64,25 @@ class AllowedHosts:
         self.any = "*" in names
         self.exact = frozenset(n for n in names if not n.startswith("*."))
         self.suffixes = tuple(n[1:] for n in names if n.startswith("*."))
+        self._seen: dict[str, bool] = {}  # Host header -> allowed (a few values, in practice)
 
     def allows(self, host: str) -> bool:
+        known = self._seen.get(host)
+        if known is not None:
+            return known
         name = host_name(host)
-        return self.any or name in self.exact or (bool(name) and name.endswith(self.suffixes))
+        verdict = self.any or name in self.exact or (bool(name) and name.endswith(self.suffixes))
+        if len(self._seen) < 256:  # a flood of odd hosts is answered, not remembered
+            self._seen[host] = verdict
+        return verdict
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] not in ("http", "websocket"):
             await self.app(scope, receive, send)
             return
-        host = Headers(scope=scope).get("host", "")
-        if self.allows(host):
+        host = next((v.decode("latin-1") for k, v in scope.get("headers") or ()
+                     if k == b"host"), "")
+        if self.any or self.allows(host):
             await self.app(scope, receive, send)
             return
         response = JSONResponse(
