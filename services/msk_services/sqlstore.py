@@ -383,7 +383,7 @@ class SqlJobStore:
                 found = self._get(conn, job_id)
                 if found.status is not JobStatus.INVALID:
                     break
-                self._quarantine(conn, found)  # a row no version of the spec reads: skip it
+                self._quarantine(conn, found)  # a row this version cannot read: skip it
             now = time.time()
             conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(
                 status=JobStatus.RUNNING.value, started_at=now, owner=self.owner,

@@ -86,7 +86,7 @@ def test_validation_errors_next_to_fields(server: Server, page: Any, console: Co
     err.wait_for(state="visible")
     assert "less than or equal to 64" in err.inner_text()
     rise = page.locator('[data-error-for="model.tau_rise_s"]')
-    assert "greater than 0" in rise.inner_text()
+    assert "greater than or equal to 0.001" in rise.inner_text()
     # next to the field: in the field's own box, right under its input
     assert page.locator('[data-field="nodes"].invalid [data-error-for="nodes"]').count() == 1
     ib, eb = nodes.bounding_box(), err.bounding_box()

@@ -110,7 +110,7 @@ def _micro() -> ProblemSpec:
 @pytest.mark.parametrize(("batch", "budget", "says"), [
     (encode_batch(Batch(np.full((2, 54), 0.5))), Budget(100, 10), "500 integration steps"),
     (encode_batch(Batch(np.full((11, 54), 0.5))), Budget(15_000, 10), "11 simulations"),
-    (encode_batch(Batch(np.full((2, 27), 0.5))), Budget(), "27 columns"),
+    (encode_batch(Batch(np.full((2, 27), 0.5))), Budget(), "shape (nsim, 54), got (2, 27)"),
     ({"controls": {"shape": [2, 54], "b64": "AAAA"}}, Budget(), "does not match"),
     ({"controls": {"shape": [10**9, 54], "b64": "AAAA"}}, Budget(), "10**9"),
     ({"controls": {"shape": "x", "b64": ""}}, Budget(), "shape"),

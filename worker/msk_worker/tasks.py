@@ -63,18 +63,17 @@ def check_budget(spec: ProblemSpec, batch: Payload, budget: Budget) -> None:
             "(MSK_MAX_STEPS_PER_SIMULATION)")
     controls = batch["controls"]
     shape = controls["shape"]
+    wanted = f"refused: controls must have shape (nsim, {spec.n_unknowns})"
     if not (isinstance(shape, list) and len(shape) == 2
             and all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in shape)):
-        raise BudgetError(f"refused: controls must be a (simulations, unknowns) array, "
-                          f"not of shape {shape!r}")
+        raise BudgetError(f"{wanted}, got {shape!r}")
     nsim, nx = shape
     if nsim > budget.max_simulations_per_message:
         raise BudgetError(f"refused: {nsim} simulations in one message; this worker allows "
                           f"{budget.max_simulations_per_message} "
                           "(MSK_MAX_SIMULATIONS_PER_MESSAGE)")
-    if nx != spec.n_unknowns:
-        raise BudgetError(f"refused: controls have {nx} columns; the spec has "
-                          f"{spec.n_unknowns} unknowns")
+    if nx != spec.n_unknowns:  # worded as every evaluator words it (the contract suite)
+        raise BudgetError(f"{wanted}, got ({nsim}, {nx})")
     text = controls["b64"]
     if not isinstance(text, str) or len(text) != 4 * math.ceil(8 * nsim * nx / 3):
         raise BudgetError("refused: the controls' data does not match their shape")
