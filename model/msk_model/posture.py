@@ -237,7 +237,8 @@ def _mirror_average(model: JumpModel, q: np.ndarray, forces: np.ndarray) -> np.n
         return forces
     names = model.muscle_names
     mirror = [names.index(n[:-2] + ("_l" if n.endswith("_r") else "_r")) for n in names]
-    return 0.5 * (forces + forces[mirror])
+    averaged: np.ndarray = 0.5 * (forces + forces[mirror])
+    return averaged
 
 
 def _activation_for(lib: object, mjp: int, i: int, force: float, lmt: float, amin: float
