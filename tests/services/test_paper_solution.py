@@ -19,6 +19,7 @@ from msk_services.spec import load_spec
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
+SOLVED = ROOT / "tests" / "data" / "paper-solution-metrics.json"
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +34,7 @@ def replayed() -> dict[str, Any]:
 def test_the_replay_reproduces_the_solve(replayed: dict[str, Any]) -> None:
     """The CSV holds the solved nodes to 1e-12; a model change that moves the committed
     optimum must come with a new solve (the file says which)."""
-    solved = json.loads((EXAMPLES / "paper-solution-metrics.json").read_text())["metrics"]
+    solved = json.loads(SOLVED.read_text())["metrics"]
     for key, value in solved.items():
         if isinstance(value, bool):
             assert replayed[key] is value, key
