@@ -18,7 +18,7 @@ from msk_services.sqlstore import SqlJobStore, sqlite_url
 def client(tmp_path_factory: pytest.TempPathFactory) -> Iterator[TestClient]:
     root: Path = tmp_path_factory.mktemp("export-api")
     app = create_app(ApiSettings(data_dir=root), SqlJobStore(sqlite_url(root / "msk.db")))
-    with TestClient(app) as c:
+    with TestClient(app, base_url="http://127.0.0.1") as c:  # a served host (0024)
         yield c
 
 
