@@ -386,7 +386,7 @@ export async function renderJob(view, scope, id, tab, query) {
       stat("Jump height", num(s.jump_height_m, 3), "m"),
       stat("Lift-off time", num(s.liftoff_time_s, 3), "s"),
       stat("Peak vertical GRF", num(s.peak_vgrf_n, 0), "N"),
-      stat("Lift-off velocity", num(s.liftoff_velocity_m_s ?? s.liftoff_vcom_mps, 3), "m/s"),
+      stat("Lift-off velocity", num(s.liftoff_vcom_mps, 3), "m/s"),
       stat("Iterations", s.iterations ?? "–", ""),
       stat("Objective", sig(s.objective, 5), "m"),
       stat("Renewed contact", s.relanded ? `${num(s.reland_time_s, 3)} s` : "none",
