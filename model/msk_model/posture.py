@@ -235,9 +235,8 @@ def _mirror_average(model: JumpModel, q: np.ndarray, forces: np.ndarray) -> np.n
     costlier, so it is returned; in an asymmetric pose the forces are returned as they are."""
     if not np.array_equal(q[9:16], q[16:23]) or np.any(q[[2, 3, 4, 7, 8]] != 0.0):
         return forces
-    names = model.muscle_names
-    mirror = [names.index(n[:-2] + ("_l" if n.endswith("_r") else "_r")) for n in names]
-    averaged: np.ndarray = 0.5 * (forces + forces[mirror])
+    half = forces.size // 2  # the right side's muscles, then the left's in the same order
+    averaged: np.ndarray = 0.5 * (forces + np.roll(forces, half))
     return averaged
 
 

@@ -7,7 +7,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from tests.api.server import Server
+from tests.api.server import Server, serving
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_api_test_{os.getpid()}")
@@ -17,12 +17,6 @@ POSTGRES = Postgres(f"msk_api_test_{os.getpid()}")
 def server(request: pytest.FixtureRequest,
            tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
     """One embedded server per database for the whole session."""
-    root = tmp_path_factory.mktemp(f"serve-{request.param}")
-    env: dict[str, str] = {}
-    if request.param == "postgresql":
-        env["MSK_DATABASE_URL"] = POSTGRES.url(root)
-    srv = Server(root / "data", env=env).start()
-    yield srv
-    srv.stop()
-    if request.param == "postgresql":
-        POSTGRES.drop()
+    with serving(request.param, tmp_path_factory.mktemp(f"serve-{request.param}"),
+                 POSTGRES) as srv:
+        yield srv

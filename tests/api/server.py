@@ -10,11 +10,14 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import httpx
+
+from tests.postgres import Postgres
 
 MSK = str(Path(sys.executable).with_name("msk"))
 
@@ -135,3 +138,20 @@ def tiny_spec(max_iterations: int = 2, **changes: Any) -> dict[str, Any]:
                             "optimizer": {"max_iterations": max_iterations}}
     spec.update(changes)
     return spec
+
+
+@contextmanager
+def serving(backend: str, root: Path, postgres: Postgres,
+            env: dict[str, str] | None = None) -> Iterator[Server]:
+    """``msk serve`` with its data under ``root`` on ``backend`` ("sqlite", or
+    "postgresql": a database of ``postgres``, dropped afterwards)."""
+    env = dict(env or {})
+    if backend == "postgresql":
+        env["MSK_DATABASE_URL"] = postgres.url(root)
+    srv = Server(root / "data", env=env).start()
+    try:
+        yield srv
+    finally:
+        srv.stop()
+        if backend == "postgresql":
+            postgres.drop()

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 
 from msk_services.spec import ProblemSpec
 from tests.api.poison import POISON, places, put
-from tests.api.server import Server, strict_json
+from tests.api.server import Server, serving, strict_json
 from tests.postgres import Postgres
 from tests.worker.harness import BROKER
 
@@ -85,13 +85,8 @@ def queue_only(request: pytest.FixtureRequest,
     """``msk serve`` with a broker URL and no coordinator: jobs are stored, never run."""
     root: Path = tmp_path_factory.mktemp(f"property-{request.param}")
     env = {"MSK_BROKER_URL": BROKER, "MSK_MAX_QUEUED_JOBS": "1000000"}
-    if request.param == "postgresql":
-        env["MSK_DATABASE_URL"] = POSTGRES.url(root)
-    srv = Server(root / "data", env=env).start()
-    yield srv
-    srv.stop()
-    if request.param == "postgresql":
-        POSTGRES.drop()
+    with serving(request.param, root, POSTGRES, env) as srv:
+        yield srv
 
 
 def _check(c: httpx.Client, body: bytes) -> int:
