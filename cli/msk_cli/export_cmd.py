@@ -5,21 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
-from typing import Any
+
+from msk_cli.parents import Parents
+from msk_cli.parser import Commands
 
 FORMATS = ("osim", "mjcf")
 
 
-def add_export_parser(model_commands: Any) -> None:
+def add_export_parser(model_commands: Commands, parents: Parents) -> None:
     """Add ``export`` to the ``msk model`` subcommands."""
     ex = model_commands.add_parser(
-        "export", help="write the model for OpenSim (.osim) or MuJoCo alone (MJCF)")
+        "export", parents=[parents.json],
+        help="write the model for OpenSim (.osim) or MuJoCo alone (MJCF)")
     ex.add_argument("--format", required=True, choices=FORMATS,
                     help="osim: an OpenSim 4 model; mjcf: a standalone MuJoCo model")
     ex.add_argument("--out", required=True, help="file to write (e.g. model.osim, model.xml)")
     ex.add_argument("--spec", default=None,
                     help="problem spec whose model options to export (default: the paper's)")
-    ex.add_argument("--json", action="store_true")
     ex.set_defaults(func=cmd_model_export)
 
 
