@@ -14,9 +14,11 @@ from msk_cli.parser import Commands
 
 STATUSES = ["queued", "running", "converged", "stalled", "iteration_limit", "cancelled",
             "failed", "invalid"]
-LIST_COLUMNS = ("id", "status", "name", "created_at", "message")
-ITERATION_COLUMNS = ("iteration", "objective", "jump_height_m", "step_norm", "trust_radius",
-                     "iteration_s", "sim_s")
+LIST_COLUMNS = {"id": "id", "status": "status", "name": "name", "created_at": "created",
+                "message": "message"}
+ITERATION_COLUMNS = {"iteration": "iteration", "objective": "objective (m)",
+                     "jump_height_m": "jump (m)", "step_norm": "step",
+                     "trust_radius": "radius", "iteration_s": "time (s)", "sim_s": "sim (s)"}
 """The columns of ``msk jobs list`` and of the iterations of ``msk jobs show``."""
 
 
@@ -89,7 +91,7 @@ def show_job(out: dict[str, Any]) -> None:
     if isinstance(result, dict) and result:
         output.render(result, title="result")
     if iterations:
-        present = [c for c in ITERATION_COLUMNS if any(c in r for r in iterations)]
+        present = {k: h for k, h in ITERATION_COLUMNS.items() if any(k in r for r in iterations)}
         output.records_table(iterations, columns=present, title="iterations")
 
 

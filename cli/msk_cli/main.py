@@ -49,7 +49,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``msk`` console script; returns the exit status."""
     args = build_parser().parse_args(argv)
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
     except BrokenPipeError:
         # the reader went away (``msk ... | head``): stop quietly, as other tools do
         devnull = os.open(os.devnull, os.O_WRONLY)

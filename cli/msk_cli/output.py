@@ -32,6 +32,9 @@ UNITS = (("_nm_per_rad", "N m/rad"), ("_nms_per_rad", "N m s/rad"), ("_mps2", "m
 NAMED_UNITS = {"dt": "s", "objective": "m", "penalty": "m"}
 """Units of keys that carry no suffix."""
 
+WRAP_CHARS = 24
+"""A column with a longer cell wraps; the others keep each cell on one line."""
+
 INLINE_ITEMS = 4
 """A mapping of at most this many scalars prints on its key's row; a longer one gets a
 table of its own."""
@@ -96,11 +99,14 @@ def table(columns: Sequence[str], rows: Sequence[Sequence[Any]], *,
     utf = (getattr(sys.stdout, "encoding", None) or "").lower().replace("-", "") == "utf8"
     t = Table(title=title, box=box.SIMPLE_HEAD if utf else box.ASCII2, show_edge=False,
               title_justify="left", pad_edge=False)
+    cells = [[number(c) for c in row] for row in rows]
     for i, name in enumerate(columns):
         numeric = bool(rows) and all(_is_number(r[i]) for r in rows if r[i] is not None)
-        t.add_column(Text(name), justify="right" if numeric else "left", overflow="fold")
-    for row in rows:
-        t.add_row(*(Text(number(c)) for c in row))
+        text = any(len(r[i]) > WRAP_CHARS for r in cells)  # free text: the one to wrap
+        t.add_column(Text(name), justify="right" if numeric else "left", no_wrap=not text,
+                     overflow="fold" if text else "ellipsis")
+    for row in cells:
+        t.add_row(*(Text(c) for c in row))
     if title:
         print()
     _print(t)
@@ -148,13 +154,14 @@ def _render_nested(key: str, value: Any) -> None:
 
 
 def records_table(records: Sequence[Mapping[str, Any]], *, title: str | None = None,
-                  columns: Sequence[str] | None = None) -> None:
-    """Print a list of mappings as a table, one row each: ``columns`` (default: every
-    key, in order of appearance), headers with units; nested values shown as JSON."""
-    keys = list(columns) if columns is not None else list(
-        dict.fromkeys(k for r in records for k in r))
-    rows = [[shown(k, _cell(r.get(k))) for k in keys] for r in records]
-    table([header(k) for k in keys], rows, title=title)
+                  columns: Mapping[str, str] | None = None) -> None:
+    """Print a list of mappings as a table, one row each: ``columns`` maps the keys shown
+    to their headers (default: every key, in order of appearance, headed by
+    :func:`header`); nested values are shown as JSON."""
+    if columns is None:
+        columns = {k: header(k) for k in dict.fromkeys(k for r in records for k in r)}
+    rows = [[shown(k, _cell(r.get(k))) for k in columns] for r in records]
+    table(list(columns.values()), rows, title=title)
 
 
 def _cell(value: Any) -> Any:

@@ -70,7 +70,7 @@ class SolveProgress:
 
             self._bar = tqdm(
                 total=total, desc=name[:NAME_CHARS], unit="it", file=self.stream,
-                ncols=min(columns, MAX_COLUMNS), dynamic_ncols=False, leave=True,
+                ncols=min(columns, MAX_COLUMNS), dynamic_ncols=False, mininterval=0,
                 bar_format="{desc}: {n_fmt}/{total_fmt} |{bar}| {elapsed}<{remaining}"
                            "{postfix}")
 
