@@ -24,9 +24,8 @@ PACKAGES = ("model", "services", "worker", "api", "web", "cli")
 MAX_MODULE = 400
 MAX_FUNCTION = 60
 # Known exceptions, each to be removed by the part of issue 12 that splits it (the API
-# routers per tag, the CLI's parser and command modules, the store protocol).
+# routers per tag, the store protocol).
 KNOWN = {
-    "cli/msk_cli/main.py", "cli/msk_cli/main.py:build_parser",
     "api/msk_api/app.py", "api/msk_api/app.py:create_app",
     "services/msk_services/sqlstore.py",
 }

@@ -12,7 +12,7 @@ import logging
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Any
 
 LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR", "CRITICAL")
 
@@ -84,14 +84,15 @@ def spec_field(model: str, field: str) -> Callable[[str], Any]:
     imported only when the option is given."""
 
     def check(text: str) -> Any:
-        from pydantic import TypeAdapter, ValidationError
+        from pydantic import ValidationError
 
         from msk_services import spec
 
-        info = getattr(spec, model).model_fields[field]
+        cls = getattr(spec, model)
+        info = cls.model_fields[field]
         value: Any = finite_float(text) if info.annotation is float else _int(text)
         try:
-            return TypeAdapter(Annotated[info.annotation, info]).validate_python(value)
+            return getattr(cls.model_validate({field: value}), field)
         except ValidationError as exc:
             msg = exc.errors()[0]["msg"]
             raise argparse.ArgumentTypeError(

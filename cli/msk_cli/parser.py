@@ -13,14 +13,17 @@ from __future__ import annotations
 import argparse
 import importlib
 from collections.abc import Callable
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn, cast
 
 from msk_cli.parents import Parents, build_parents
 
 COMMANDS = ("model", "simulate", "solve", "worker", "serve", "coordinator", "jobs", "bench")
 """The command groups in the order ``msk --help`` lists them; ``"x"`` is ``msk_cli.x_cmd``."""
 
-Commands = argparse._SubParsersAction  # what ``add_subparsers()`` returns
+if TYPE_CHECKING:
+    Commands = argparse._SubParsersAction[argparse.ArgumentParser]
+else:  # what ``add_subparsers()`` returns (not subscriptable at run time)
+    Commands = argparse._SubParsersAction
 Register = Callable[[Commands, Parents], None]
 
 DESCRIPTION = "msk: model information, equilibrium, simulation, solves, services and benchmarks."
@@ -43,7 +46,7 @@ def register_function(name: str) -> Register:
 def build_parser() -> argparse.ArgumentParser:
     """The whole ``msk`` parser; each parsed namespace carries the command's ``func``."""
     parser = MskArgumentParser(prog="msk", description=DESCRIPTION)
-    commands = parser.add_subparsers(dest="command", required=True)
+    commands = cast("Commands", parser.add_subparsers(dest="command", required=True))
     parents = build_parents()
     for name in COMMANDS:
         register_function(name)(commands, parents)

@@ -16,7 +16,8 @@ def register(commands: Commands, parents: Parents) -> None:
     """Add ``msk simulate``."""
     sim = commands.add_parser("simulate", parents=[parents.json],
                               help="one forward simulation from the squat")
-    sim.add_argument("--excitations", required=True, type=readable_file, help="CSV: time + 27 or 54 muscles")
+    sim.add_argument("--excitations", required=True, type=readable_file,
+                     help="CSV: time + 27 or 54 muscles")
     sim.add_argument("--t-end", type=spec_field("ProblemSpec", "time_limit_s"), required=True,
                      help="time limit, s (0 < T <= 3, as a spec's time_limit_s)")
     sim.add_argument("--dt", type=spec_field("ModelSpec", "timestep_s"), default=None,

@@ -88,4 +88,4 @@ def displayed_lines(screen: str) -> list[str]:
 
 def text_stream(fd: int) -> IO[str]:
     """A line-buffered text stream on the file descriptor ``fd`` (closed with it)."""
-    return open(fd, "w", buffering=1, encoding="utf-8", closefd=True)  # noqa: SIM115
+    return open(fd, "w", buffering=1, encoding="utf-8", closefd=True)

@@ -16,7 +16,6 @@ import pytest
 
 from msk_cli.progress import MAX_COLUMNS, SolveProgress
 from msk_services.solve import Progress
-from tests.cli.test_tables import over_rounded
 from tests.cli.terminal import (
     displayed_lines,
     msk,
@@ -25,6 +24,7 @@ from tests.cli.terminal import (
     read_all,
     text_stream,
 )
+from tests.cli.test_tables import over_rounded
 
 LINE = re.compile(r"^tiny-problem (\d+)/3: obj 0\.\d{4} m, jump \d+\.\d cm, step \S+, "
                   r"radius \S+, \d+\.\d s/it$")
