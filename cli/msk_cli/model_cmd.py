@@ -103,15 +103,17 @@ def cmd_model_strength(args: argparse.Namespace) -> int:
 
 def show_strength(out: dict[str, Any]) -> None:
     """Each direction's peak beside gait2392's and the young men's norm."""
-    rows = []
-    for name, p in out["peaks"].items():
-        ref = out["reference"][name]
-        g = ref.get("gait2392") or {}
-        y = ref.get("young_males") or {}
-        rows.append([name, p["torque_nm"], p["angle_deg"], g.get("torque_nm"),
-                     g.get("angle_deg"), y.get("torque_nm"), y.get("sd_nm"),
-                     y.get("angle_deg")])
-    output.table(["direction", "model (N m)", "at (deg)", "gait2392 (N m)", "at (deg)",
-                  "young men (N m)", "SD (N m)", "at (deg)"], rows,
-                 title="peak isometric torque")
+    n = output.number
+
+    def at(ref: dict[str, Any] | None, sd: bool = False) -> str:
+        if not ref:
+            return "-"
+        spread = f" +- {n(ref['sd_nm'])}" if sd else ""
+        return f"{n(ref['torque_nm'])}{spread} @ {n(ref['angle_deg'])}"
+
+    rows = [[name, at(p), at(out["reference"][name].get("gait2392")),
+             at(out["reference"][name].get("young_males"), sd=True)]
+            for name, p in out["peaks"].items()]
+    output.table(["direction", "model", "gait2392", "young men +- SD"], rows,
+                 title="peak isometric torque, N m @ deg")
     print(f"antagonists at a = {out['antagonist_activation']}; {out['includes']}")

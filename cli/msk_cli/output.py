@@ -1,8 +1,8 @@
 """What the commands print: one JSON document with ``--json``, else tables for people.
 
 Tables (rich) fit the terminal, or 80 columns when output is not a terminal; numbers are
-rounded to :data:`DIGITS` significant digits (whole numbers keep every digit before the
-point); a key's unit suffix (``_m``, ``_s``, ``_n``, ...) becomes its unit, shown in the
+rounded to :data:`DIGITS` significant digits, trailing zeros dropped (a number of 10**DIGITS
+or more keeps every digit before the point); a key's unit suffix (``_m``, ``_s``, ``_n``, ...) becomes its unit, shown in the
 unit column or the column header. ``--json`` output is unrounded and unchanged.
 """
 
@@ -41,8 +41,8 @@ table of its own."""
 
 
 def number(value: Any) -> str:
-    """``value`` as printed in a table: floats to :data:`DIGITS` significant digits,
-    None as ``-``, booleans as yes/no, anything else as ``str``."""
+    """``value`` as printed in a table: floats to :data:`DIGITS` significant digits
+    without trailing zeros, None as ``-``, booleans as yes/no, anything else as ``str``."""
     if value is None:
         return "-"
     if isinstance(value, bool):
@@ -50,9 +50,8 @@ def number(value: Any) -> str:
     if isinstance(value, float):
         if not math.isfinite(value) or value == 0:
             return str(value) if value else "0"
-        exp = math.floor(math.log10(abs(value)))
-        if 0 <= exp < 6:
-            return f"{value:.{max(0, DIGITS - 1 - exp)}f}"
+        if 10 ** DIGITS <= abs(value) < 1e15:
+            return f"{value:.0f}"  # every digit before the point
         return f"{value:.{DIGITS}g}"
     if isinstance(value, list | tuple):
         return ", ".join(number(v) for v in value)
@@ -104,7 +103,8 @@ def table(columns: Sequence[str], rows: Sequence[Sequence[Any]], *,
         numeric = bool(rows) and all(_is_number(r[i]) for r in rows if r[i] is not None)
         text = any(len(r[i]) > WRAP_CHARS for r in cells)  # free text: the one to wrap
         t.add_column(Text(name), justify="right" if numeric else "left", no_wrap=not text,
-                     overflow="fold" if text else "ellipsis")
+                     overflow="fold" if text else "ellipsis",
+                     min_width=None if text else max((len(r[i]) for r in cells), default=0))
     for row in cells:
         t.add_row(*(Text(c) for c in row))
     if title:

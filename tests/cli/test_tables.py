@@ -19,9 +19,9 @@ ROOT = Path(__file__).resolve().parents[2]
 @pytest.mark.parametrize(("value", "shown"), [
     (0.278200000000002, "0.2782"), (1507.8798565197392, "1508"), (0.0002, "0.0002"),
     (4.924913810100395e-10, "4.925e-10"), (12345.6, "12346"), (71.0052, "71.01"),
-    (-23.193931493581726, "-23.19"), (2.0, "2.000"), (0.0, "0"), (3, "3"),
+    (-23.193931493581726, "-23.19"), (2.0, "2"), (52.70004, "52.7"), (0.0, "0"), (3, "3"),
     (math.nan, "nan"), (None, "-"), (True, "yes"), ([0.5, 1 / 3], "0.5, 0.3333"),
-    (2.5e7, "2.5e+07"),
+    (2.5e7, "25000000"), (2.5e15, "2.5e+15"),
 ])
 def test_numbers_keep_four_significant_digits(value: object, shown: str) -> None:
     assert number(value) == shown
@@ -119,5 +119,6 @@ def test_equilibrium_and_strength_tables() -> None:
     peaks = json.loads(msk("model", "strength", "--json", timeout_s=300).stdout)["peaks"]
     assert strength.returncode == 0
     for name, p in peaks.items():
-        assert re.search(rf"^{name}\s+{re.escape(number(p['torque_nm']))}\s+"
-                         rf"{re.escape(number(p['angle_deg']))}\s", strength.stdout, re.M), name
+        model = f"{number(p['torque_nm'])} @ {number(p['angle_deg'])}"
+        assert re.search(rf"^{name}\s+{re.escape(model)}\s", strength.stdout, re.M), name
+    assert max(len(line) for line in strength.stdout.splitlines()[:-1]) <= 80
