@@ -1,9 +1,10 @@
 """What the commands print: one JSON document with ``--json``, else tables for people.
 
-Tables (rich) fit the terminal, or 80 columns when output is not a terminal; numbers are
-rounded to :data:`DIGITS` significant digits, trailing zeros dropped (a number of 10**DIGITS
-or more keeps every digit before the point); a key's unit suffix (``_m``, ``_s``, ``_n``, ...) becomes its unit, shown in the
-unit column or the column header. ``--json`` output is unrounded and unchanged.
+Tables (rich) fit the terminal, or 80 columns when output is not a terminal. Numbers are
+rounded to :data:`DIGITS` significant digits, trailing zeros dropped (a number of
+10**DIGITS or more keeps every digit before the point). A key's unit suffix (``_m``,
+``_s``, ``_n``, ...) becomes its unit: ``jump_height (m)``. ``--json`` output is unrounded
+and unchanged.
 """
 
 from __future__ import annotations
