@@ -5,6 +5,8 @@ Results section (``metrics``), the files other tools read (``exports``), the fig
 World frame everywhere: x fore-aft (anterior positive), y up, z to the right.
 """
 
+from msk_services.results.contact import SpringEvent, spring_events
+from msk_services.results.decimate import keep_extremes
 from msk_services.results.exports import (
     EXPORTS,
     export_texts,
@@ -31,8 +33,9 @@ from msk_services.results.report import comparison_rows, renewed_contact_text, w
 
 __all__ = [
     "ANGLE_FIGURES", "DISTAL", "EXPORTS", "ONSET_MIN_PEAK", "ONSET_MUSCLES", "PAPER",
-    "PROXIMAL", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue", "comparison_rows",
-    "export_texts", "grf_labels", "jsonable", "jump_metrics", "onset_time", "read_storage",
-    "renewed_contact_text", "write_all", "write_excitations_csv", "write_exports",
+    "PROXIMAL", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue", "SpringEvent",
+    "comparison_rows", "export_texts", "grf_labels", "jsonable", "jump_metrics",
+    "keep_extremes", "onset_time", "read_storage",
+    "renewed_contact_text", "spring_events", "write_all", "write_excitations_csv", "write_exports",
     "write_mot", "write_outputs", "write_report", "write_sto",
 ]

@@ -1,7 +1,10 @@
 """The report's figures: the paper's Figures 9-15, stick figures, the optimizer's history.
 
-Each ``plot_*`` draws on its own Agg canvas (no pyplot state, safe in worker threads),
-saves a PNG at ``path`` and returns its file name. Time axes run from ``t0`` (lift-off).
+Each ``*_figure`` draws on its own Agg canvas (no pyplot state, safe in worker threads)
+and returns the matplotlib ``Figure``; each ``plot_*`` saves one as a PNG at ``path`` and
+returns its file name; :func:`paper_figures` gives them all by key. Time axes run from
+``t0`` (lift-off). Every line is thinned by ``decimate.keep_extremes`` to at most about
+:data:`BUCKETS` buckets, so it keeps each bucket's minimum and maximum (its peaks).
 matplotlib is imported only when a figure is made.
 """
 
@@ -17,7 +20,12 @@ import numpy as np
 from msk_model.kinematics import stick_points
 from msk_model.model import JumpModel
 from msk_model.simulate import G, Trajectory
-from msk_services.results.paper import PAPER
+from msk_services.results.contact import SpringEvent, spring_events
+from msk_services.results.decimate import keep_extremes
+from msk_services.results.paper import ANGLE_FIGURES, PAPER
+
+BUCKETS = 400
+"""Buckets a plotted series is thinned to (about one per two pixels of a 9-inch figure)."""
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -48,8 +56,16 @@ def _save(fig: Figure, path: Path) -> str:
     return path.name
 
 
-def plot_excitations(path: Path, model: JumpModel, traj: Trajectory, t0: float,
-                      node_times: np.ndarray, node_values: np.ndarray) -> str:
+def _thin(t: np.ndarray, *series: np.ndarray) -> np.ndarray:
+    """The frames to plot: :data:`BUCKETS` buckets over ``t``, each keeping every
+    series' extremes."""
+    span = float(t[-1] - t[0]) if t.size > 1 else 1.0
+    return keep_extremes(t, list(series), bucket_s=max(span, 1e-9) / BUCKETS)
+
+
+def excitations_figure(model: JumpModel, traj: Trajectory, t0: float,
+                       node_times: np.ndarray, node_values: np.ndarray) -> Figure:
+    """Figure 9: excitation and activation of each right-side muscle, with the nodes."""
     names = model.muscle_names[: model.nmuscle // 2]
     ncol = 9
     nrow = math.ceil(len(names) / ncol)
@@ -59,18 +75,17 @@ def plot_excitations(path: Path, model: JumpModel, traj: Trajectory, t0: float,
     t = traj.time - t0
     nt = np.asarray(node_times, dtype=np.float64) - t0
     shown = (nt >= t[0] - 1e-12) & (nt <= t[-1] + 1e-12)
-    step = max(1, t.size // 400)  # the lines need no more points than pixels
-    ts = np.r_[t[::step], t[-1]]
+    half = model.nmuscle // 2
+    idx = _thin(t, traj.excitation[:, :half], traj.activation[:, :half])
+    ts = t[idx]
     axes[0, 0].set_xticks(_nice_ticks(float(t[0]), float(t[-1])))
     axes[0, 0].set_yticks([0.0, 0.5, 1.0])
     for k, ax in enumerate(axes.flat):
         if k >= len(names):
             ax.set_visible(False)
             continue
-        ax.plot(ts, np.r_[traj.excitation[::step, k], traj.excitation[-1, k]], color="k",
-                lw=1.8, label="excitation")
-        ax.plot(ts, np.r_[traj.activation[::step, k], traj.activation[-1, k]],
-                color="tab:red", lw=0.8, label="activation")
+        ax.plot(ts, traj.excitation[idx, k], color="k", lw=1.8, label="excitation")
+        ax.plot(ts, traj.activation[idx, k], color="tab:red", lw=0.8, label="activation")
         if node_values.size:
             ax.plot(nt[shown], node_values[shown, k], "o", ms=2.5, color="tab:blue",
                     label="control nodes")
@@ -83,7 +98,12 @@ def plot_excitations(path: Path, model: JumpModel, traj: Trajectory, t0: float,
     fig.supxlabel("time from lift-off (s)", fontsize=9)
     fig.suptitle("Figure 9: excitations of the right-side muscles (left side identical)",
                  x=0.3)
-    return _save(fig, path)
+    return fig
+
+
+def plot_excitations(path: Path, model: JumpModel, traj: Trajectory, t0: float,
+                     node_times: np.ndarray, node_values: np.ndarray) -> str:
+    return _save(excitations_figure(model, traj, t0, node_times, node_values), path)
 
 
 def _nice_ticks(lo: float, hi: float, n: int = 3) -> list[float]:
@@ -96,31 +116,50 @@ def _nice_ticks(lo: float, hi: float, n: int = 3) -> list[float]:
     return [round(first + i * step, 10) for i in range(int((hi - first) / step + 1e-9) + 1)]
 
 
-def plot_grf(path: Path, traj: Trajectory, t0: float) -> str:
+def grf_figure(traj: Trajectory, t0: float,
+               events: Sequence[SpringEvent] = ()) -> Figure:
+    """Figure 10: vertical and fore-aft ground force, total and per foot; ``events``
+    (right-foot springs leaving the ground or starting to slide) are marked below."""
     fig = _new_figure(9.0, 6.0)
     axes = fig.subplots(2, 1, sharex=True)
     t = traj.time - t0
+    idx = _thin(t, traj.grf_total, traj.grf_right, traj.grf_left)
     for ax, i, name in ((axes[0], 1, "Vertical"), (axes[1], 0, "Fore-aft")):
-        ax.plot(t, traj.grf_total[:, i], "k", lw=2.0, label="total")
-        ax.plot(t, traj.grf_right[:, i], color="tab:blue", lw=0.8, label="right foot")
-        ax.plot(t, traj.grf_left[:, i], color="tab:orange", lw=0.8, ls="--", label="left foot")
+        ax.plot(t[idx], traj.grf_total[idx, i], "k", lw=2.0, label="total")
+        ax.plot(t[idx], traj.grf_right[idx, i], color="tab:blue", lw=0.8, label="right foot")
+        ax.plot(t[idx], traj.grf_left[idx, i], color="tab:orange", lw=0.8, ls="--",
+                label="left foot")
         ax.set_ylabel(f"{name} force (N)")
         _mark_liftoff(ax)
+    shown = [e for e in events if e.kind in ("leaves", "slides")]
+    if shown:
+        te = np.array([e.time_s - t0 for e in shown])
+        axes[1].plot(te, np.zeros_like(te), "|", color="tab:red", ms=12, mew=1.2,
+                     label="a spring leaves or slides")
+        axes[1].legend(fontsize=8, loc="lower left")
     axes[0].legend(fontsize=8)
     axes[1].axhline(0.0, color="0.5", lw=0.6)
     axes[1].set_xlabel("time from lift-off (s)")
     fig.suptitle("Figure 10: ground-reaction force on the feet (x anterior positive)")
-    return _save(fig, path)
+    return fig
 
 
-def plot_com(path: Path, traj: Trajectory, t0: float, standing: float) -> str:
+def plot_grf(path: Path, traj: Trajectory, t0: float,
+             events: Sequence[SpringEvent] = ()) -> str:
+    return _save(grf_figure(traj, t0, events), path)
+
+
+def com_figure(traj: Trajectory, t0: float, standing: float) -> Figure:
+    """Figure 11: vertical acceleration (ground force / mass - g), velocity and height
+    above ``standing`` of the centre of mass, with the ballistic flight to the apex."""
     fig = _new_figure(9.0, 8.0)
     axes = fig.subplots(3, 1, sharex=True)
     t = traj.time - t0
     acc, vy, y = traj.com_acc[:, 1], traj.com_vel[:, 1], traj.com[:, 1] - standing
-    axes[0].plot(t, acc, "k", lw=2.0)
-    axes[1].plot(t, vy, "k", lw=2.0)
-    axes[2].plot(t, y, "k", lw=2.0, label="ground contact")
+    idx = _thin(t, acc, vy, y)
+    axes[0].plot(t[idx], acc[idx], "k", lw=2.0)
+    axes[1].plot(t[idx], vy[idx], "k", lw=2.0)
+    axes[2].plot(t[idx], y[idx], "k", lw=2.0, label="ground contact")
     v_end = max(float(vy[-1]), 0.0)
     if v_end > 0.0:  # ballistic flight up to the apex (eq. 10)
         tf = np.linspace(0.0, v_end / G, 50)
@@ -136,15 +175,23 @@ def plot_com(path: Path, traj: Trajectory, t0: float, standing: float) -> str:
         _mark_liftoff(ax)
     axes[2].set_xlabel("time from lift-off (s)")
     fig.suptitle("Figure 11: vertical motion of the whole-body centre of mass")
-    return _save(fig, path)
+    return fig
 
 
-def plot_angles(path: Path, model: JumpModel, traj: Trajectory, t0: float, title: str,
-                 panels: Sequence[tuple[str, str]]) -> str:
+def plot_com(path: Path, traj: Trajectory, t0: float, standing: float) -> str:
+    return _save(com_figure(traj, t0, standing), path)
+
+
+def angles_figure(model: JumpModel, traj: Trajectory, t0: float, title: str,
+                  panels: Sequence[tuple[str, str]]) -> Figure:
     """One panel per (coordinate, label); a ``_r`` coordinate also draws its ``_l``."""
     qp = model.to_paper_units(traj.q)
     col = {c: i for i, c in enumerate(model.coordinates)}
-    t = traj.time - t0
+    shown = sorted({col[c] for c, _ in panels} | {col[c[:-2] + "_l"] for c, _ in panels
+                                                 if c.endswith("_r")})
+    idx = _thin(traj.time, qp[:, shown])
+    t = traj.time[idx] - t0
+    qp = qp[idx]
     fig = _new_figure(9.0, 2.5 * len(panels))
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (coord, label) in zip(axes, panels, strict=True):
@@ -161,11 +208,16 @@ def plot_angles(path: Path, model: JumpModel, traj: Trajectory, t0: float, title
         _mark_liftoff(ax)
     axes[-1].set_xlabel("time from lift-off (s)")
     fig.suptitle(title)
-    return _save(fig, path)
+    return fig
 
 
-def plot_sticks(path: Path, model: JumpModel, traj: Trajectory, t0: float,
-                 n: int = 6) -> str:
+def plot_angles(path: Path, model: JumpModel, traj: Trajectory, t0: float, title: str,
+                panels: Sequence[tuple[str, str]]) -> str:
+    return _save(angles_figure(model, traj, t0, title, panels), path)
+
+
+def sticks_figure(model: JumpModel, traj: Trajectory, t0: float, n: int = 6) -> Figure:
+    """``n`` stick figures spread over the run, sagittal view, shifted apart."""
     fig = _new_figure(11.0, 4.0, left=0.06, right=0.99, bottom=0.13, top=0.92)
     ax = fig.subplots()
     idx = np.unique(np.linspace(0, traj.time.size - 1, n).round().astype(int))
@@ -189,10 +241,16 @@ def plot_sticks(path: Path, model: JumpModel, traj: Trajectory, t0: float,
     ax.set_xlabel("fore-aft x (m), figures shifted apart")
     ax.set_ylabel("height y (m)")
     ax.set_title("Stick figures, sagittal view (black right leg, dashed left, red × COM)")
-    return _save(fig, path)
+    return fig
 
 
-def plot_history(path: Path, history: Sequence[Mapping[str, Any]]) -> str:
+def plot_sticks(path: Path, model: JumpModel, traj: Trajectory, t0: float,
+                n: int = 6) -> str:
+    return _save(sticks_figure(model, traj, t0, n), path)
+
+
+def history_figure(history: Sequence[Mapping[str, Any]]) -> Figure:
+    """Objective, jump height, step and trust radius over the iterations."""
     it = np.array([float(h.get("iteration", k)) for k, h in enumerate(history)])
 
     def series(key: str) -> np.ndarray:
@@ -216,4 +274,24 @@ def plot_history(path: Path, history: Sequence[Mapping[str, Any]]) -> str:
     for ax in axes:
         ax.grid(True, lw=0.3, alpha=0.5)
     fig.suptitle("Optimizer history")
-    return _save(fig, path)
+    return fig
+
+
+def plot_history(path: Path, history: Sequence[Mapping[str, Any]]) -> str:
+    return _save(history_figure(history), path)
+
+
+def paper_figures(model: JumpModel, traj: Trajectory, t0: float, standing: float,
+                  node_times: np.ndarray, node_values: np.ndarray,
+                  history: Sequence[Mapping[str, Any]] = ()) -> dict[str, Figure]:
+    """Every figure of the report by key (``sticks``, ``fig9`` ... ``fig15``, and
+    ``history`` when there is one), as matplotlib figures."""
+    figs = {"sticks": sticks_figure(model, traj, t0),
+            "fig9": excitations_figure(model, traj, t0, node_times, node_values),
+            "fig10": grf_figure(traj, t0, spring_events(model, traj, until_s=t0)),
+            "fig11": com_figure(traj, t0, standing)}
+    for key, _png, title, panels in ANGLE_FIGURES:
+        figs[key] = angles_figure(model, traj, t0, title, panels)
+    if history:
+        figs["history"] = history_figure(history)
+    return figs

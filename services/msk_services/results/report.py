@@ -17,6 +17,7 @@ from msk_model.objective import liftoff_time
 from msk_model.posture import standing_com_height
 from msk_model.simulate import SimResult, Trajectory
 from msk_services.results import figures
+from msk_services.results.contact import spring_events
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISPLAY,
@@ -106,7 +107,8 @@ def _figures(out: Path, model: JumpModel, traj: Trajectory, t0: float, standing:
     figs["sticks"] = figures.plot_sticks(out / "stick_figures.png", model, traj, t0)
     figs["fig9"] = figures.plot_excitations(out / "fig09_excitations.png", model, traj, t0,
                                             nt, nv)
-    figs["fig10"] = figures.plot_grf(out / "fig10_grf.png", traj, t0)
+    figs["fig10"] = figures.plot_grf(out / "fig10_grf.png", traj, t0,
+                                     spring_events(model, traj, until_s=t0))
     figs["fig11"] = figures.plot_com(out / "fig11_com.png", traj, t0, standing)
     for key, fname, title, panels in ANGLE_FIGURES:
         figs[key] = figures.plot_angles(out / fname, model, traj, t0, title, panels)
@@ -142,6 +144,23 @@ def _comparison_tables(metrics: Mapping[str, Any], t0: float) -> list[str]:
             "<h3>Muscle onsets (excitation first above half its maximum)</h3>", onsets,
             f"<p>Proximal-to-distal sequence (ERCSPN, GMAX, ADM, VAS before SOL and GAS): "
             f"<b>{'yes' if p2d else 'no'}</b>.</p>"]
+
+
+def contact_text(model: JumpModel, traj: Trajectory, t0: float) -> str:
+    """Figure 10's note: when each right-foot spring left the ground or began to slide
+    before lift-off (the corners of the force curves), as HTML."""
+    events = [e for e in spring_events(model, traj, until_s=t0)
+              if e.kind in ("leaves", "slides")]
+    if not events:
+        return "<p>No ground spring left the ground or slid before lift-off.</p>"
+    items = ", ".join(f"{html.escape(e.spring)} {e.kind} at {e.time_s - t0:+.3f} s"
+                      for e in events)
+    return ("<p>The corners and short wiggles of the force curves are the foot rolling "
+            "off the ground, not numerical noise: each red tick marks a right-foot "
+            "spring that leaves the ground (its load moves to the others within a few "
+            "milliseconds) or reaches the friction limit and slides. They are the same at "
+            "half the time step and at a 5 kHz record (docs/decisions/0034). "
+            f"Right foot: {items}.</p>")
 
 
 def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int) -> str:
@@ -192,6 +211,7 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
         "<h2>Stick figures</h2>", _img(figs["sticks"], "stick figures"),
         "<h2>Figure 9: muscle excitations</h2>", _img(figs["fig9"], "excitations"),
         "<h2>Figure 10: ground-reaction force</h2>", _img(figs["fig10"], "ground force"),
+        contact_text(model, traj, t0),
         "<h2>Figure 11: centre of mass</h2>", _img(figs["fig11"], "centre of mass"),
         "<h2>Figures 12-15: joint angles</h2>",
         *(_img(figs[k], k) for k in ("fig12", "fig13", "fig14", "fig15")),
