@@ -26,7 +26,7 @@ run: install
 	$(VENV)/bin/msk serve --data-dir data
 
 lint: install
-	$(VENV)/bin/ruff check model services worker api web cli tests tools $(wildcard benchmarks)
+	$(VENV)/bin/ruff check model services worker api web cli pyapi tests tools $(wildcard benchmarks)
 	$(PY) tools/size_report.py --check --top 0
 
 typecheck: install

@@ -13,6 +13,7 @@ COPY worker worker
 COPY api api
 COPY web web
 COPY cli cli
+COPY pyapi pyapi
 RUN python -m venv /opt/msk/venv \
     && /opt/msk/venv/bin/pip install --no-cache-dir '.[monitoring]'
 ENV MSK_NATIVE_CACHE=/opt/msk/native

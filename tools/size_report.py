@@ -20,7 +20,7 @@ import re
 import sys
 from pathlib import Path
 
-PACKAGES = ("model", "services", "worker", "api", "web", "cli")
+PACKAGES = ("model", "services", "worker", "api", "web", "cli", "pyapi")
 MAX_MODULE = 400
 MAX_FUNCTION = 60
 # Known exceptions, each to be removed by the part of issue 12 that splits it (the API

@@ -76,13 +76,20 @@ def trajectory_columns(model: JumpModel) -> list[str]:
     return cols
 
 
+def trajectory_table(model: JumpModel, tr: Trajectory) -> np.ndarray:
+    """The values of ``trajectory.csv``, (nframe, len(:func:`trajectory_columns`)): time,
+    q1..q23 in metres and degrees, the same under their names, per-foot ground forces (N),
+    centre of mass (m, m/s), activations, forces (N)."""
+    qp = model.to_paper_units(tr.q)
+    return np.column_stack([tr.time, qp, qp, tr.grf_right, tr.grf_left, tr.com, tr.com_vel,
+                            tr.activation, tr.force])
+
+
 def trajectory_csv_text(model: JumpModel, tr: Trajectory) -> str:
     """The trajectory as CSV text, one ``\\n``-terminated line per row: q1..q23 in metres
     and degrees, then named aliases, per-foot ground forces (N), centre of mass (m, m/s),
     activations, forces (columns: :func:`trajectory_columns`)."""
-    qp = model.to_paper_units(tr.q)
-    table = np.column_stack([tr.time, qp, qp, tr.grf_right, tr.grf_left, tr.com, tr.com_vel,
-                             tr.activation, tr.force])
+    table = trajectory_table(model, tr)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(trajectory_columns(model))
