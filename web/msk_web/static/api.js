@@ -77,8 +77,3 @@ export function loadStyle(href) {
     document.head.appendChild(el);
   }
 }
-
-// every status but queued and running; an invalid job (its stored record no longer parses)
-// can only be deleted
-export const TERMINAL = new Set(["converged", "stalled", "iteration_limit", "cancelled", "failed",
-  "invalid"]);

@@ -1,7 +1,8 @@
 // msk-opt dashboard: hash router, health and token, page lifetimes.
-// Routes: #/ (jobs), #/new[?from=ID], #/jobs/ID[/progress|/results|/replay][?vs=ID2]
+// Routes: #/ (jobs), #/new[?from=ID], #/jobs/ID[/progress|/results|/replay][?vs=ID2,ID3...]
 
 import { api, getToken, setToken } from "./api.js";
+import { loadStatuses } from "./statuses.js";
 import { clear, h } from "./util.js";
 
 /** One page's lifetime: timers, streams and plots registered here end on navigation. */
@@ -114,4 +115,4 @@ setInterval(pollHealth, 10000);
 window.addEventListener("hashchange", () => {
   if (parseHash().raw !== currentKey) route();
 });
-route();
+loadStatuses().then(route);

@@ -1,10 +1,8 @@
 // The jobs list: status, progress, best jump height; refreshed every few seconds.
 
-import { TERMINAL, api, errorText } from "./api.js";
+import { api, errorText } from "./api.js";
+import { STATUSES, TERMINAL } from "./statuses.js";
 import { badge, clear, displayName, duration, h, num, progressBar, when } from "./util.js";
-
-const STATUSES = ["", "queued", "running", "converged", "stalled", "iteration_limit", "cancelled", "failed",
-  "invalid"];
 
 export async function renderJobs(view, scope) {
   let filter = "";
@@ -13,7 +11,7 @@ export async function renderJobs(view, scope) {
   const err = h("div", { class: "form-error" });
   const select = h("select", { id: "status-filter", "aria-label": "status filter",
     onchange: () => { filter = select.value; refresh(); } },
-  STATUSES.map((s) => h("option", { value: s }, s ? s.replace("_", " ") : "all statuses")));
+  ["", ...STATUSES].map((s) => h("option", { value: s }, s ? s.replace("_", " ") : "all statuses")));
 
   view.append(
     h("div", { class: "page-head" },

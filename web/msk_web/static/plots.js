@@ -23,6 +23,54 @@ export const COLORS = {
   grey: "#8a94a3",
 };
 
+/** One colour per job of a comparison: the reference job dark, the first compared
+ * orange, then a qualitative palette (cycled past its end). */
+export const RUN_COLORS = [COLORS.main, COLORS.second, COLORS.blue, COLORS.green, "#8e44ad",
+  "#00838f", "#b5651d", "#c2185b", "#6d8a00", "#5d4037"];
+
+export const runColor = (k) => RUN_COLORS[k % RUN_COLORS.length];
+
+/** `hex` (#rrggbb) mixed with white: f = 0 keeps it, f = 1 is white. */
+export function tint(hex, f) {
+  const c = [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+  return `#${c.map((v) => Math.round(v + f * (255 - v)).toString(16).padStart(2, "0")).join("")}`;
+}
+
+/** Integer steps for an axis of counts (iterations): no 1.5 between 1 and 2. */
+export const INTEGER_INCRS = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000, 2000, 5000, 10000];
+
+/** Evenly spaced round ticks (steps 1, 2 or 5 × 10^k) over [lo, hi], at least `least`
+ * of them where the span allows: for narrow panels whose default spacing leaves two. */
+export function roundSplits(lo, hi, least = 4) {
+  if (!(hi > lo)) return [lo];
+  let best = null;
+  for (let p = -4; p <= 6 && !best; p += 1) {
+    for (const m of [5, 2, 1]) {
+      const incr = m * 10 ** (-p);
+      if (Math.floor(hi / incr + 1e-9) - Math.ceil(lo / incr - 1e-9) + 1 >= least) {
+        best = incr;
+        break;
+      }
+    }
+  }
+  best = best || (hi - lo) / least;
+  const out = [];
+  for (let k = Math.ceil(lo / best - 1e-9); k * best <= hi + 1e-9 * best; k += 1) {
+    out.push(Number((k * best).toPrecision(12)));
+  }
+  return out;
+}
+
+/** Tick labels as short as their values allow ("0", "0.25", "1500"), recorded on the
+ * plot element (data-x-ticks / data-y-ticks, space-separated) as drawn. */
+function tickLabels(el, key) {
+  return (u, splits) => {
+    const out = splits.map((v) => (v === null || v === undefined ? "" : String(Number(v.toPrecision(6)))));
+    el.dataset[key] = out.join(" ");
+    return out;
+  };
+}
+
 /** Draws a dashed vertical line with a label at each marker time ({t, color, label}). */
 function markersPlugin(markers) {
   return {
@@ -56,7 +104,8 @@ function markersPlugin(markers) {
   };
 }
 
-/** Horizontal reference lines ({y, color}). */
+/** Horizontal reference lines ({y, color, width, dash}), drawn on whole pixels so that
+ * a thin line keeps its colour instead of blurring over two rows. */
 function hlinesPlugin(lines) {
   return {
     hooks: {
@@ -64,11 +113,12 @@ function hlinesPlugin(lines) {
         const { ctx } = u;
         const { left, width } = u.bbox;
         for (const l of lines) {
-          const y = Math.round(u.valToPos(l.y, "y", true));
+          const w = Math.max(1, Math.round((l.width || 1) * devicePixelRatio));
+          const y = Math.round(u.valToPos(l.y, "y", true)) + (w % 2 ? 0.5 : 0);
           ctx.save();
           ctx.strokeStyle = l.color || "#9aa4b1";
-          ctx.lineWidth = devicePixelRatio;
-          ctx.setLineDash([2 * devicePixelRatio, 3 * devicePixelRatio]);
+          ctx.lineWidth = w;
+          ctx.setLineDash((l.dash || [2, 3]).map((d) => d * devicePixelRatio));
           ctx.beginPath();
           ctx.moveTo(left, y);
           ctx.lineTo(left + width, y);
@@ -80,10 +130,32 @@ function hlinesPlugin(lines) {
   };
 }
 
+function axesFor(el, opts) {
+  const axisFont = "11px system-ui, sans-serif";
+  const base = { font: axisFont, labelFont: axisFont, stroke: "#5f6b7a",
+    grid: { stroke: "#eceff3", width: 1 }, ticks: { stroke: "#dde2e8" } };
+  const x = { ...base, label: opts.xLabel, labelSize: opts.xLabel ? 18 : 0, size: 30,
+    values: tickLabels(el, "xTicks") };
+  if (opts.xInteger) x.incrs = INTEGER_INCRS;
+  if (opts.xSplits) x.splits = (u, i, lo, hi) => opts.xSplits(lo, hi);
+  const y = { ...base, label: opts.yLabel, labelSize: opts.yLabel ? 18 : 0, size: opts.ySize || 50 };
+  if (!opts.log) y.values = tickLabels(el, "yTicks");
+  if (opts.ySplits) y.splits = (u, i, lo, hi) => opts.ySplits(lo, hi);
+  const axes = [x, y];
+  if (opts.y2Label) {
+    axes.push({ scale: "y2", side: 1, label: opts.y2Label, labelSize: 18, font: axisFont,
+      labelFont: axisFont, size: 50, stroke: "#5f6b7a", grid: { show: false } });
+  }
+  return axes;
+}
+
 /**
  * A line plot in `parent`, resized with it.
  * opts: {title, xLabel, yLabel, series: [{label, color, dash, width, points, scale}], data,
- *        markers, hlines, height, sync, yRange, legend, scales, log}
+ *        markers, hlines, height, sync, yRange, legend, scales, log,
+ *        xInteger (integer x ticks), xSplits / ySplits ((lo, hi) -> tick values),
+ *        yInclude (values the y range must hold)}
+ * The drawn tick labels are kept on the plot element as data-x-ticks / data-y-ticks.
  * Returns {u, el, setData(data), destroy()}.
  */
 export async function linePlot(parent, opts) {
@@ -98,21 +170,10 @@ export async function linePlot(parent, opts) {
   const y = {
     auto: true,
     ...(opts.yRange ? { range: opts.yRange } : {}),
+    ...(opts.yInclude ? { range: includeRange(opts.yInclude) } : {}),
     ...(opts.log ? { distr: 3 } : {}),
   };
-  const axisFont = "11px system-ui, sans-serif";
-  const axes = [
-    { label: opts.xLabel, labelSize: opts.xLabel ? 18 : 0, font: axisFont, labelFont: axisFont,
-      size: 30, stroke: "#5f6b7a", grid: { stroke: "#eceff3", width: 1 },
-      ticks: { stroke: "#dde2e8" } },
-    { label: opts.yLabel, labelSize: opts.yLabel ? 18 : 0, font: axisFont, labelFont: axisFont,
-      size: opts.ySize || 50, stroke: "#5f6b7a", grid: { stroke: "#eceff3", width: 1 },
-      ticks: { stroke: "#dde2e8" } },
-  ];
-  if (opts.y2Label) {
-    axes.push({ scale: "y2", side: 1, label: opts.y2Label, labelSize: 18, font: axisFont,
-      labelFont: axisFont, size: 50, stroke: "#5f6b7a", grid: { show: false } });
-  }
+  const axes = axesFor(el, opts);
   const series = [{ label: opts.xName || "x" }, ...opts.series.map((s) => ({
     label: s.label,
     stroke: s.color || COLORS.main,
@@ -143,6 +204,17 @@ export async function linePlot(parent, opts) {
     u, el,
     setData(data) { u.setData(data); },
     destroy() { ro.disconnect(); u.destroy(); el.remove(); },
+  };
+}
+
+/** A y range over the data and the values `extra` (reference lines stay in view). */
+function includeRange(extra) {
+  return (u, lo, hi) => {
+    const vals = [lo, hi, ...extra].filter((v) => typeof v === "number" && Number.isFinite(v));
+    if (!vals.length) return [0, 1];
+    const a = Math.min(...vals), b = Math.max(...vals);
+    const pad = 0.05 * (b - a || Math.abs(a) || 1);
+    return [a - pad, b + pad];
   };
 }
 

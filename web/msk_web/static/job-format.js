@@ -1,0 +1,54 @@
+// Pure helpers of the job page: numbers, the spec line, the cells of the paper's table.
+
+import { h, sig } from "./util.js";
+
+/** `v` if it is a finite number, else null. */
+export const finite = (v) => (typeof v === "number" && Number.isFinite(v) ? v : null);
+
+/** The mean rounded to 0.1 if `arr` spans less than 0.05 (a flat line), else null. */
+export function nearlyFlat(arr) {
+  let lo = Infinity, hi = -Infinity, sum = 0, n = 0;
+  for (const v of arr) {
+    if (typeof v !== "number" || !Number.isFinite(v)) continue;
+    lo = Math.min(lo, v); hi = Math.max(hi, v); sum += v; n += 1;
+  }
+  if (!n) return null;
+  return hi - lo < 0.05 ? Math.round((10 * sum) / n) / 10 : null;
+}
+
+/** One line saying what problem a job solves (JobDetail). */
+export function specLine(job) {
+  if (!job.spec) return "its stored spec no longer parses (see the error); it can only be deleted";
+  const s = job.spec;
+  const m = s.model || {};
+  const o = s.optimizer || {};
+  const scale = Object.entries(m.strength_scale || {}).map(([k, v]) => `${k}×${v}`).join(", ");
+  return `${s.nodes} nodes × ${s.node_spacing_s} s, ${s.symmetric ? "symmetric" : "asymmetric"}, `
+    + `${job.n_unknowns} unknowns, τ rise ${m.tau_rise_s} s, τ fall ${m.tau_fall_s} s, `
+    + `budget ${o.max_iterations} iterations${scale ? `, strength ${scale}` : ""}`;
+}
+
+/** A table cell: four significant figures, "–" for none. */
+export function cell(v) {
+  if (v === null || v === undefined) return "–";
+  if (typeof v === "number") return sig(v, 4);
+  return String(v);
+}
+
+export function withinBadge(w) {
+  if (w === true || w === "yes") return h("span", { class: "badge yes" }, "yes");
+  if (w === false || w === "no") return h("span", { class: "badge no" }, "no");
+  return "–";
+}
+
+/** The subjects' value: a range, a mean, a list or one number. */
+export function subjectsCell(v) {
+  if (v && typeof v === "object" && !Array.isArray(v)) {
+    const parts = [];
+    if (v.min !== undefined && v.max !== undefined && v.min !== null) parts.push(`${cell(v.min)} – ${cell(v.max)}`);
+    if (v.mean !== undefined && v.mean !== null) parts.push(`mean ${cell(v.mean)}`);
+    return parts.join(", ") || "–";
+  }
+  if (Array.isArray(v)) return v.map(cell).join(" – ");
+  return cell(v);
+}

@@ -1,0 +1,126 @@
+// The Results tab: the summary, the comparison with other finished jobs (any number,
+// `?vs=ID2,ID3`), the paper's table, the exports and the paper's figures.
+
+import { ApiError, api, errorText } from "./api.js";
+import { comparisonLegend, measuresTable, renderFigures } from "./compare.js";
+import { vsQuery } from "./job-state.js";
+import { comparisonTable } from "./results-table.js";
+import { loadRuns, loadTrajectory } from "./runs.js";
+import { TERMINAL } from "./statuses.js";
+import { displayName, h, num, sig, stat, toast } from "./util.js";
+
+const COMPARABLE = new Set(["converged", "stalled", "iteration_limit"]);
+
+async function loadOwn(state) {
+  const { job, scope } = state;
+  const signal = scope.signal;
+  const [result, traj, exportsList, jobsPage] = await Promise.all([
+    api(`/jobs/${job.id}/result`, { signal }),
+    state.traj ? state.traj : loadTrajectory(job.id, signal),
+    api(`/jobs/${job.id}/exports`, { signal }).catch(() => ({ items: [] })),
+    api("/jobs?limit=100", { signal }).catch(() => ({ items: [] })),
+  ]);
+  state.traj = traj;
+  state.result = result;
+  return { result, traj, exportsList, jobsPage };
+}
+
+function notReady(state, pane) {
+  const { job } = state;
+  if (!TERMINAL.has(job.status)) {
+    pane.append(h("div", { class: "panel empty", id: "results-pending" },
+      "Results appear when the job finishes."));
+    return true;
+  }
+  if (!job.result) {
+    pane.append(h("div", { class: "panel empty", id: "results-missing" },
+      `No result: the job ended ${job.status.replace("_", " ")} without one`
+      + (job.error ? ` (${job.error})` : "") + "."));
+    return true;
+  }
+  return false;
+}
+
+const goVs = (state, vs) => { location.hash = `#/jobs/${state.job.id}/results${vsQuery(vs)}`; };
+
+function picker(state, jobsPage) {
+  const candidates = (jobsPage.items || []).filter((j) => j.id !== state.job.id
+    && !state.vs.includes(j.id) && COMPARABLE.has(j.status) && j.best_jump_height_m !== null);
+  const select = h("select", { id: "compare-select", "aria-label": "add a job to compare" },
+    h("option", { value: "" }, state.vs.length ? "— add a job —" : "— none —"),
+    candidates.map((j) => h("option", { value: j.id },
+      `${displayName(j.name)} · ${num(j.best_jump_height_m, 3)} m · ${j.id}`)));
+  select.addEventListener("change", () => { if (select.value) goVs(state, [...state.vs, select.value]); });
+  return select;
+}
+
+function chips(state, runs) {
+  return h("div", { class: "compare-chips", id: "compare-chips" }, runs.slice(1).map((r) => h("span",
+    { class: "chip", "data-job": r.job.id }, displayName(r.job.name),
+    h("button", { class: "chip-x", title: `stop comparing ${r.job.id}`, "aria-label": `remove ${r.job.id}`,
+      onclick: () => goVs(state, state.vs.filter((id) => id !== r.job.id)) }, "×"))));
+}
+
+function comparePanel(state, jobsPage, runs) {
+  return h("div", { class: "panel" },
+    h("div", { class: "row", style: { alignItems: "center" } },
+      h("h2", { style: { margin: 0 } }, "Compare with"), picker(state, jobsPage),
+      h("span", { class: "muted", style: { fontSize: ".85rem" } },
+        "overlays other finished jobs, as many as you add, on every plot and table")),
+    chips(state, runs), comparisonLegend(runs),
+    runs.length > 1 ? measuresTable(runs) : null);
+}
+
+function summaryStats(s) {
+  return h("div", { class: "stats", id: "result-summary" },
+    stat("Jump height", num(s.jump_height_m, 3), "m"),
+    stat("Lift-off time", num(s.liftoff_time_s, 3), "s"),
+    stat("Peak vertical GRF", num(s.peak_vgrf_n, 0), "N"),
+    stat("Lift-off velocity", num(s.liftoff_vcom_mps, 3), "m/s"),
+    stat("Iterations", s.iterations ?? "–", ""),
+    stat("Objective", sig(s.objective, 5), "m"),
+    stat("Renewed contact", s.relanded ? `${num(s.reland_time_s, 3)} s` : "none",
+      s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }));
+}
+
+function exportsPanel(exportsList) {
+  return h("div", { class: "panel" }, h("h2", {}, "Exports"),
+    h("p", { class: "muted", style: { fontSize: ".85rem", marginTop: 0 } },
+      "OpenSim storage files (.mot, .sto) and CSV tables of the optimal jump."),
+    h("div", { class: "exports", id: "exports" },
+      (exportsList.items || []).map((x) => h("a", { class: "button", href: x.url, download: x.name,
+        title: x.media_type }, `⤓ ${x.name}`))));
+}
+
+async function comparedRuns(state) {
+  if (!state.vs.length) return [];
+  const { runs, errors } = await loadRuns(state.vs, state.scope.signal);
+  for (const e of errors) toast(`cannot compare with ${e.id}: ${e.message}`, 6000);
+  return runs;
+}
+
+/** Builds the Results tab into `pane`. */
+export async function buildResults(state, pane) {
+  if (notReady(state, pane)) return;
+  const loading = h("p", { class: "muted" }, "Loading the result…");
+  pane.append(loading);
+  let own, others;
+  try {
+    [own, others] = await Promise.all([loadOwn(state), comparedRuns(state)]);
+  } catch (e) {
+    loading.remove();
+    pane.append(h("div", { class: "panel empty", id: "results-missing" },
+      e instanceof ApiError && e.status === 409 ? `No result: ${errorText(e)}` : errorText(e)));
+    return;
+  }
+  if (!state.scope.alive) return;
+  loading.remove();
+  const runs = [{ job: state.job, result: own.result, traj: own.traj }, ...others];
+  pane.append(summaryStats(own.result.summary || {}), comparePanel(state, own.jobsPage, runs),
+    h("div", { class: "panel" }, h("h2", {}, "This result, the paper's model and the subjects"),
+      comparisonTable(own.result.comparison || [],
+        others.map((r) => ({ label: displayName(r.job.name), rows: r.result.comparison || [] })))),
+    exportsPanel(own.exportsList));
+  const plots = await renderFigures(pane, runs);
+  state.figures = { destroy: () => plots.splice(0).forEach((p) => p.destroy()) };
+}
