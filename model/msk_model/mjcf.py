@@ -84,7 +84,10 @@ def _visual_geoms(body: ET.Element, seg: Segment, side: str | None) -> None:
         ET.SubElement(body, "geom", type="ellipsoid", size="0.07 0.06 0.12",
                       rgba="0.8 0.7 0.6 1", attrib=attrs)
     elif seg.name == "hat":
-        ET.SubElement(body, "geom", type="capsule", fromto="0 -0.25 0 0 0.2 0", size="0.12",
+        # the trunk's lower end sphere is centred on the back joint, as the thigh's and
+        # shank's are on theirs, so it meets the pelvis in every posture
+        ET.SubElement(body, "geom", type="capsule",
+                      fromto=_fmt(seg.body_to_joint) + " 0 0.2 0", size="0.12",
                       rgba="0.8 0.7 0.6 1", attrib=attrs)
         ET.SubElement(body, "geom", type="sphere", pos="0 0.42 0", size="0.1",
                       rgba="0.85 0.75 0.65 1", attrib=attrs)

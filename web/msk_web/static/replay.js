@@ -1,359 +1,164 @@
 // 3D replay of the optimal jump (three.js, loaded only when the replay tab opens).
 // Data: world frame, metres, y up, x forward, z to the right (docs/api.md, Trajectory).
+// One state object `st` is shared by replay-scene (what is drawn), replay-pose (the
+// body at time t) and replay-camera (preset views that frame the whole jump).
 
-import {
-  AmbientLight, BoxGeometry, CapsuleGeometry, Color,
-  CylinderGeometry,
-  DirectionalLight, GridHelper, Group, HemisphereLight, LineMaterial, LineSegments2,
-  LineSegmentsGeometry, Mesh, MeshLambertMaterial, MeshStandardMaterial, OrbitControls, PerspectiveCamera, PlaneGeometry,
-  Quaternion, Scene, SphereGeometry, Vector3, WebGLRenderer,
-} from "./vendor/three/three-replay.min.js";
+import { OrbitControls, PerspectiveCamera, Scene, WebGLRenderer } from "./vendor/three/three-replay.min.js";
+import { VIEWS, frameView, jumpExtent } from "./replay-camera.js";
+import { frameAt, pose } from "./replay-pose.js";
+import { buildScene } from "./replay-scene.js";
 import { h } from "./util.js";
 
 const SPEEDS = [1, 0.5, 0.25, 0.1, 0.05];
-const N_PER_M = 1 / 1000; // arrow length: 1 m per 1000 N
-const LOW = new Color("#3b5b92");
-const MID = new Color("#f2b134");
-const HIGH = new Color("#d7301f");
 
-function activationColor(a, out) {
-  const x = Math.max(0, Math.min(1, a || 0));
-  if (x < 0.5) return out.copy(LOW).lerp(MID, x / 0.5);
-  return out.copy(MID).lerp(HIGH, (x - 0.5) / 0.5);
+function legend(lo) {
+  return h("div", { class: "replay-legend" },
+    h("span", {}, "muscle activation 0", h("span", { class: "colorbar" }), "1"),
+    h("span", {}, h("span", { class: "swatch", style: { borderColor: "#2e7d4f" } }),
+      "ground force, right foot"),
+    h("span", {}, h("span", { class: "swatch", style: { borderColor: "#2f6fb3" } }),
+      "left foot (1 m per 1000 N, from the centre of pressure)"),
+    h("span", {}, "drag to orbit, wheel or pinch to zoom"),
+    typeof lo === "number" ? h("span", {}, `lift-off at ${lo.toFixed(3)} s`) : null);
 }
 
-function bodyColor(name) {
-  if (/_r$|_r_|right/.test(name)) return "#8fa3b8";
-  if (/_l$|_l_|left/.test(name)) return "#c3cfdb";
-  return "#aab7c5";
+function buildDom(st, pane) {
+  const d = {
+    stage: h("div", { class: "replay-stage", id: "replay-stage" }),
+    play: h("button", { class: "primary", id: "replay-play" }, "Play"),
+    slider: h("input", { type: "range", id: "replay-scrub", min: String(st.t0), max: String(st.t1),
+      step: "any", value: String(st.t0), "aria-label": "time" }),
+    speed: h("select", { id: "replay-speed", "aria-label": "playback speed" },
+      SPEEDS.map((s) => h("option", { value: String(s), selected: s === 0.25 }, `${s}×`))),
+    loop: h("input", { type: "checkbox", id: "replay-loop", checked: true }),
+    clock: h("span", { class: "num", id: "replay-time", style: { minWidth: "170px" } }),
+    views: { side: h("button", { id: "view-side" }, "Side"),
+      front: h("button", { id: "view-front" }, "Front"), iso: h("button", { id: "view-iso" }, "3/4") },
+  };
+  pane.append(h("div", { class: "panel" }, h("h2", {}, "3D replay of the optimal jump"), d.stage,
+    h("div", { class: "replay-controls" }, d.play, d.slider, d.clock,
+      h("label", { class: "muted", for: "replay-speed" }, "speed"), d.speed,
+      h("label", { class: "muted" }, d.loop, " loop"),
+      h("span", { class: "muted" }, "view"), d.views.side, d.views.front, d.views.iso),
+    legend(st.lo)));
+  st.dom = d;
 }
 
-function geometry(g) {
-  const s = g.size || [0.05, 0.05, 0.05];
-  switch (g.type) {
-    case "sphere": return new SphereGeometry(s[0], 20, 14);
-    case "capsule": {
-      // MuJoCo convention: radius, half-length of the cylinder, along the geom's z axis
-      const geo = new CapsuleGeometry(s[0], 2 * (s[1] || 0), 6, 14);
-      geo.rotateX(Math.PI / 2);
-      return geo;
+function render(st) {
+  st.loop.dirty = true;
+  if (!st.loop.raf && st.loop.active) st.loop.raf = requestAnimationFrame((now) => tick(st, now));
+}
+
+function tick(st, now) {
+  const L = st.loop;
+  L.raf = 0;
+  if (!L.active) return;
+  if (L.playing) {
+    const dt = L.last ? Math.min(0.1, (now - L.last) / 1000) : 0;
+    L.last = now;
+    let t = st.current + dt * Number(st.dom.speed.value);
+    if (t > st.t1) {
+      if (st.dom.loop.checked) t = st.t0 + (t - st.t1);
+      else { t = st.t1; setPlaying(st, false); }
     }
-    case "cylinder": {
-      const geo = new CylinderGeometry(s[0], s[0], 2 * (s[1] || 0), 16);
-      geo.rotateX(Math.PI / 2);
-      return geo;
-    }
-    case "box": return new BoxGeometry(2 * s[0], 2 * s[1], 2 * s[2]);
-    case "ellipsoid": {
-      const geo = new SphereGeometry(1, 24, 16);
-      geo.scale(s[0], s[1], s[2]);
-      return geo;
-    }
-    default: return new SphereGeometry(s[0] || 0.03, 12, 8);
+    pose(st, t);
+    L.dirty = true;
   }
+  if (L.dirty) { st.renderer.render(st.scene, st.camera); L.dirty = false; }
+  if (L.playing) L.raf = requestAnimationFrame((n) => tick(st, n));
 }
 
-const setQuat = (q, wxyz) => q.set(wxyz[1], wxyz[2], wxyz[3], wxyz[0]);
+function setPlaying(st, on) {
+  st.loop.playing = on;
+  st.loop.last = 0;
+  st.dom.play.textContent = on ? "Pause" : "Play";
+  st.dom.stage.dataset.playing = on ? "1" : "0";
+  if (on && st.current >= st.t1) pose(st, st.t0);
+  render(st);
+}
 
-export function createReplay(pane, traj) {
+function resize(st) {
+  const w = Math.max(200, st.dom.stage.clientWidth);
+  const hh = Math.max(200, st.dom.stage.clientHeight);
+  st.renderer.setSize(w, hh, false);
+  st.muscles.mat.resolution.set(w, hh);
+  st.camera.aspect = w / hh;
+  st.camera.updateProjectionMatrix();
+  if (st.view) frameView(st, st.view); // a preset view keeps framing the jump
+  render(st);
+}
+
+function wire(st) {
+  const { dom, controls } = st;
+  dom.play.addEventListener("click", () => setPlaying(st, !st.loop.playing));
+  dom.slider.addEventListener("input", () => { setPlaying(st, false); pose(st, Number(dom.slider.value)); render(st); });
+  for (const kind of Object.keys(VIEWS)) {
+    dom.views[kind].addEventListener("click", () => { frameView(st, kind); render(st); });
+  }
+  controls.addEventListener("start", () => { st.view = null; }); // the user's own view
+  controls.addEventListener("change", () => render(st));
+  st.resizeObserver = new ResizeObserver(() => resize(st));
+  st.resizeObserver.observe(dom.stage);
+}
+
+/** What tests and the console may ask of a replay (on #replay-stage as .mskReplay). */
+function probe(st) {
+  return {
+    frames: st.nframe,
+    view(kind) { frameView(st, kind); },
+    /** Poses frame i and draws it now (the drawing buffer is kept for reading). */
+    showFrame(i) { pose(st, st.time[Math.max(0, Math.min(st.nframe - 1, i))]); st.renderer.render(st.scene, st.camera); },
+    setHeadVisible(on) { if (st.head) st.head.visible = on; st.renderer.render(st.scene, st.camera); },
+    frameAt: (t) => frameAt(st.time, t),
+  };
+}
+
+function createState(traj) {
   const time = traj.time;
-  const nframe = time.length;
-  const t0 = time[0];
-  const t1 = time[nframe - 1];
+  return { traj, time, nframe: time.length, t0: time[0], t1: time[time.length - 1],
+    lo: traj.liftoff_time_s, current: time[0], view: "iso", extent: jumpExtent(traj),
+    loop: { active: true, playing: false, last: 0, raf: 0, dirty: true } };
+}
 
-  // ---------------------------------------------------------------- DOM
-  const stage = h("div", { class: "replay-stage", id: "replay-stage" });
-  const play = h("button", { class: "primary", id: "replay-play" }, "Play");
-  const slider = h("input", { type: "range", id: "replay-scrub", min: String(t0), max: String(t1),
-    step: "any", value: String(t0), "aria-label": "time" });
-  const speed = h("select", { id: "replay-speed", "aria-label": "playback speed" },
-    SPEEDS.map((s) => h("option", { value: String(s), selected: s === 0.25 }, `${s}×`)));
-  const loop = h("input", { type: "checkbox", id: "replay-loop", checked: true });
-  const clock = h("span", { class: "num", id: "replay-time", style: { minWidth: "170px" } });
-  const viewSide = h("button", { id: "view-side" }, "Side");
-  const viewFront = h("button", { id: "view-front" }, "Front");
-  const viewIso = h("button", { id: "view-iso" }, "3/4");
-  const lo = traj.liftoff_time_s;
-  pane.append(h("div", { class: "panel" },
-    h("h2", {}, "3D replay of the optimal jump"),
-    stage,
-    h("div", { class: "replay-controls" }, play, slider, clock,
-      h("label", { class: "muted", for: "replay-speed" }, "speed"), speed,
-      h("label", { class: "muted" }, loop, " loop"),
-      h("span", { class: "muted" }, "view"), viewSide, viewFront, viewIso),
-    h("div", { class: "replay-legend" },
-      h("span", {}, "muscle activation 0", h("span", { class: "colorbar" }), "1"),
-      h("span", {}, h("span", { class: "swatch", style: { borderColor: "#2e7d4f" } }),
-        "ground force, right foot"),
-      h("span", {}, h("span", { class: "swatch", style: { borderColor: "#2f6fb3" } }),
-        "left foot (1 m per 1000 N, from the centre of pressure)"),
-      h("span", {}, "drag to orbit, wheel or pinch to zoom"),
-      typeof lo === "number" ? h("span", {}, `lift-off at ${lo.toFixed(3)} s`) : null)));
+function dispose(st) {
+  st.loop.active = false;
+  cancelAnimationFrame(st.loop.raf);
+  st.resizeObserver.disconnect();
+  st.controls.dispose();
+  st.scene.traverse((o) => {
+    if (o.geometry) o.geometry.dispose();
+    if (o.material) o.material.dispose();
+  });
+  st.renderer.dispose();
+}
 
-  let renderer;
+/** The replay of `traj` (a Trajectory) in `pane`: {setActive(on), dispose()}. */
+export function createReplay(pane, traj) {
+  const st = createState(traj);
+  buildDom(st, pane);
   try {
-    renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    st.renderer = new WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
   } catch (err) {
-    stage.append(h("div", { class: "empty" }, `WebGL is not available in this browser: ${err.message}`));
+    st.dom.stage.append(h("div", { class: "empty" }, `WebGL is not available in this browser: ${err.message}`));
     return { dispose() {}, setActive() {} };
   }
-  renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
-  renderer.setClearColor(0xeef2f6, 1);
-  stage.append(renderer.domElement);
-
-  // ---------------------------------------------------------------- scene
-  const scene = new Scene();
-  const camera = new PerspectiveCamera(35, 1, 0.05, 60);
-  const controls = new OrbitControls(camera, renderer.domElement);
-  controls.enableDamping = false;
-  controls.minDistance = 0.6;
-  controls.maxDistance = 12;
-
-  scene.add(new HemisphereLight(0xffffff, 0x9aa6b4, 1.6));
-  scene.add(new AmbientLight(0xffffff, 0.35));
-  const sun = new DirectionalLight(0xffffff, 1.6);
-  sun.position.set(2, 4, 3);
-  scene.add(sun);
-
-  const ground = new Mesh(new PlaneGeometry(6, 6), new MeshLambertMaterial({ color: 0xdde3ea }));
-  ground.rotation.x = -Math.PI / 2;
-  scene.add(ground);
-  const grid = new GridHelper(6, 30, 0xa9b4c1, 0xc8d0da);
-  grid.position.y = 0.001;
-  scene.add(grid);
-
-  const bodies = (traj.bodies || []).map((b) => {
-    const group = new Group();
-    group.name = b.name;
-    const mat = new MeshStandardMaterial({ color: bodyColor(b.name), roughness: 0.75, metalness: 0,
-      transparent: true, opacity: 0.5, depthWrite: false });
-    for (const g of b.geoms || []) {
-      const mesh = new Mesh(geometry(g), mat);
-      if (g.pos) mesh.position.set(g.pos[0], g.pos[1], g.pos[2]);
-      if (g.quat) setQuat(mesh.quaternion, g.quat);
-      group.add(mesh);
-    }
-    scene.add(group);
-    return group;
-  });
-
-  // muscles: one LineSegments; each path of n points gives n-1 segments
-  const paths = traj.muscles?.paths || [];
-  const acts = traj.muscles?.activation || [];
-  const counts = (paths[0] || []).map((p) => p.length);
-  const nseg = counts.reduce((a, n) => a + Math.max(0, n - 1), 0);
-  const mPos = new Float32Array(nseg * 6);
-  const mCol = new Float32Array(nseg * 6);
-  // fat lines (screen-space width), updated in place every frame
-  const mGeo = new LineSegmentsGeometry();
-  mGeo.setPositions(mPos);
-  mGeo.setColors(mCol);
-  const mMat = new LineMaterial({ vertexColors: true, linewidth: 2.5, worldUnits: false });
-  const muscles = new LineSegments2(mGeo, mMat);
-  muscles.frustumCulled = false;
-  scene.add(muscles);
-  const posBuf = mGeo.attributes.instanceStart.data;
-  const colBuf = mGeo.attributes.instanceColorStart.data;
-
-  // ground-force arrows: a shaft and a head along the group's y axis, scaled to |F|
-  const UP = new Vector3(0, 1, 0);
-  const shaftGeo = new CylinderGeometry(0.011, 0.011, 1, 12);
-  shaftGeo.translate(0, 0.5, 0);
-  const headGeo = new CylinderGeometry(0, 0.032, 1, 16);
-  headGeo.translate(0, -0.5, 0);
-  const arrows = [0x2e7d4f, 0x2f6fb3].map((c) => {
-    const mat = new MeshStandardMaterial({ color: c, roughness: 0.5 });
-    const g = new Group();
-    g.shaft = new Mesh(shaftGeo, mat);
-    g.head = new Mesh(headGeo, mat);
-    g.add(g.shaft, g.head);
-    g.setArrow = (dir, len) => {
-      const head = Math.min(0.08, 0.35 * len);
-      g.quaternion.setFromUnitVectors(UP, dir);
-      g.shaft.scale.set(1, len - head, 1);
-      g.head.scale.set(1, head, 1);
-      g.head.position.set(0, len, 0);
-    };
-    scene.add(g);
-    return g;
-  });
-
-  // ---------------------------------------------------------------- pose at time t
-  const qa = new Quaternion();
-  const qb = new Quaternion();
-  const col = new Color();
-  const va = new Vector3();
-  const vb = new Vector3();
-  let current = t0;
-
-  function frameAt(t) {
-    if (t <= t0) return [0, 0];
-    if (t >= t1) return [nframe - 1, 0];
-    let lo2 = 0, hi2 = nframe - 1;
-    while (hi2 - lo2 > 1) {
-      const mid = (lo2 + hi2) >> 1;
-      if (time[mid] <= t) lo2 = mid; else hi2 = mid;
-    }
-    const span = time[hi2] - time[lo2];
-    return [lo2, span > 0 ? (t - time[lo2]) / span : 0];
-  }
-
-  function pose(t) {
-    current = Math.max(t0, Math.min(t1, t));
-    const [i, a] = frameAt(current);
-    const j = Math.min(i + 1, nframe - 1);
-    const bp = traj.frames?.body_pos || [];
-    const bq = traj.frames?.body_quat || [];
-    for (let b = 0; b < bodies.length; b += 1) {
-      if (!bp[i]) break;
-      const p0 = bp[i][b], p1 = bp[j][b];
-      bodies[b].position.set(p0[0] + a * (p1[0] - p0[0]), p0[1] + a * (p1[1] - p0[1]),
-        p0[2] + a * (p1[2] - p0[2]));
-      setQuat(qa, bq[i][b]);
-      setQuat(qb, bq[j][b]);
-      bodies[b].quaternion.slerpQuaternions(qa, qb, a);
-    }
-    if (paths[i]) {
-      let k = 0;
-      for (let m = 0; m < counts.length; m += 1) {
-        const P = paths[i][m], Q = paths[j][m];
-        const act = (acts[i]?.[m] ?? 0) * (1 - a) + (acts[j]?.[m] ?? 0) * a;
-        activationColor(act, col);
-        for (let s = 0; s + 1 < counts[m]; s += 1) {
-          for (const e of [s, s + 1]) {
-            mPos[k] = P[e][0] + a * (Q[e][0] - P[e][0]);
-            mPos[k + 1] = P[e][1] + a * (Q[e][1] - P[e][1]);
-            mPos[k + 2] = P[e][2] + a * (Q[e][2] - P[e][2]);
-            mCol[k] = col.r; mCol[k + 1] = col.g; mCol[k + 2] = col.b;
-            k += 3;
-          }
-        }
-      }
-      posBuf.array.set(mPos);
-      posBuf.needsUpdate = true;
-      colBuf.array.set(mCol);
-      colBuf.needsUpdate = true;
-    }
-    const cop = traj.feet?.cop || [];
-    const force = traj.feet?.force || [];
-    for (let f = 0; f < arrows.length; f += 1) {
-      const ok = (v) => Array.isArray(v) && v.every(Number.isFinite);
-      if (!ok(cop[i]?.[f]) || !ok(cop[j]?.[f]) || !ok(force[i]?.[f]) || !ok(force[j]?.[f])) {
-        arrows[f].visible = false;
-        continue;
-      }
-      va.fromArray(cop[i][f]).lerp(vb.fromArray(cop[j][f]), a);
-      const fx = force[i][f][0] * (1 - a) + force[j][f][0] * a;
-      const fy = force[i][f][1] * (1 - a) + force[j][f][1] * a;
-      const fz = force[i][f][2] * (1 - a) + force[j][f][2] * a;
-      const mag = Math.hypot(fx, fy, fz);
-      if (!(mag > 5)) { arrows[f].visible = false; continue; }
-      arrows[f].visible = true;
-      arrows[f].position.copy(va);
-      arrows[f].setArrow(vb.set(fx / mag, fy / mag, fz / mag), Math.max(0.06, mag * N_PER_M));
-    }
-    slider.value = String(current);
-    const after = typeof lo === "number" && current >= lo - 1e-9 ? " · airborne" : "";
-    clock.textContent = `t = ${current.toFixed(3)} s / ${t1.toFixed(3)} s${after}`;
-    stage.dataset.time = current.toFixed(4);
-  }
-
-  // ---------------------------------------------------------------- camera
-  const centre = new Vector3(0.1, 0.8, 0);
-  function initialCentre() {
-    // halfway up the body at the start, over the mean of the segment origins
-    const bp = traj.frames?.body_pos?.[0];
-    if (bp && bp.length) {
-      const c = new Vector3();
-      let top = 0;
-      for (const p of bp) { c.add(va.fromArray(p)); top = Math.max(top, p[1]); }
-      c.divideScalar(bp.length);
-      centre.set(c.x, Math.max(0.5, 0.5 * (top + 0.35)), c.z);
-    }
-  }
-  function view(kind) {
-    const d = 3.3;
-    const dirs = { side: [0.15, 0.12, 1], front: [1, 0.12, 0.02], iso: [0.7, 0.35, 0.8] };
-    const v = new Vector3(...dirs[kind]).normalize().multiplyScalar(d);
-    camera.position.copy(centre).add(v);
-    controls.target.copy(centre);
-    controls.update();
-    render();
-  }
-
-  // ---------------------------------------------------------------- loop
-  let active = true;
-  let playing = false;
-  let last = 0;
-  let raf = 0;
-  let dirty = true;
-
-  function render() { dirty = true; if (!raf && active) raf = requestAnimationFrame(tick); }
-  function tick(now) {
-    raf = 0;
-    if (!active) return;
-    if (playing) {
-      const dt = last ? Math.min(0.1, (now - last) / 1000) : 0;
-      last = now;
-      let t = current + dt * Number(speed.value);
-      if (t > t1) {
-        if (loop.checked) t = t0 + (t - t1);
-        else { t = t1; setPlaying(false); }
-      }
-      pose(t);
-      dirty = true;
-    }
-    if (dirty) { renderer.render(scene, camera); dirty = false; }
-    if (playing) raf = requestAnimationFrame(tick);
-  }
-  function setPlaying(on) {
-    playing = on;
-    last = 0;
-    play.textContent = on ? "Pause" : "Play";
-    stage.dataset.playing = on ? "1" : "0";
-    if (on && current >= t1) pose(t0);
-    render();
-  }
-
-  play.addEventListener("click", () => setPlaying(!playing));
-  slider.addEventListener("input", () => { setPlaying(false); pose(Number(slider.value)); render(); });
-  viewSide.addEventListener("click", () => view("side"));
-  viewFront.addEventListener("click", () => view("front"));
-  viewIso.addEventListener("click", () => view("iso"));
-  controls.addEventListener("change", render);
-
-  function resize() {
-    const w = Math.max(200, stage.clientWidth);
-    const hh = Math.max(200, stage.clientHeight);
-    renderer.setSize(w, hh, false);
-    mMat.resolution.set(w, hh);
-    camera.aspect = w / hh;
-    camera.updateProjectionMatrix();
-    render();
-  }
-  const ro = new ResizeObserver(resize);
-  ro.observe(stage);
-
-  initialCentre();
-  pose(t0);
-  resize();
-  view("iso");
-
+  st.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
+  st.renderer.setClearColor(0xeef2f6, 1);
+  st.dom.stage.append(st.renderer.domElement);
+  st.scene = new Scene();
+  st.camera = new PerspectiveCamera(35, 1, 0.05, 60);
+  st.controls = new OrbitControls(st.camera, st.renderer.domElement);
+  Object.assign(st.controls, { enableDamping: false, minDistance: 0.6, maxDistance: 12 });
+  buildScene(st);
+  wire(st);
+  pose(st, st.t0);
+  resize(st);
+  st.dom.stage.mskReplay = probe(st);
   return {
     setActive(on) {
-      active = on;
-      if (!on) { playing && setPlaying(false); cancelAnimationFrame(raf); raf = 0; } else render();
+      st.loop.active = on;
+      if (!on) { if (st.loop.playing) setPlaying(st, false); cancelAnimationFrame(st.loop.raf); st.loop.raf = 0; } else render(st);
     },
-    dispose() {
-      active = false;
-      cancelAnimationFrame(raf);
-      ro.disconnect();
-      controls.dispose();
-      scene.traverse((o) => {
-        if (o.geometry) o.geometry.dispose();
-        if (o.material) o.material.dispose();
-      });
-      renderer.dispose();
-    },
+    dispose() { dispose(st); },
   };
 }
