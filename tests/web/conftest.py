@@ -11,6 +11,7 @@ import io
 import json
 import time
 import urllib.error
+import urllib.parse
 import urllib.request
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -106,10 +107,15 @@ def browser() -> Iterator[Any]:
             b.close()
 
 
+# A server without GET /statuses (before the API has it) answers 404, which Chromium logs;
+# the dashboard then uses its built-in statuses (static/statuses.js).
+NO_STATUSES_ENDPOINT = "status of 404 (Not Found) (at /statuses)"
+
+
 @dataclass
 class Console:
     errors: list[str] = field(default_factory=list)
-    allowed: list[str] = field(default_factory=list)
+    allowed: list[str] = field(default_factory=lambda: [NO_STATUSES_ENDPOINT])
 
     def unexpected(self) -> list[str]:
         return [e for e in self.errors if not any(a in e for a in self.allowed)]
@@ -125,7 +131,8 @@ def new_page(browser: Any, console: Console, width: int = 1366, height: int = 76
     ctx = browser.new_context(viewport={"width": width, "height": height})
     page = ctx.new_page()
     page.set_default_timeout(30_000)
-    page.on("console", lambda m: console.errors.append(f"console.{m.type}: {m.text}")
+    page.on("console", lambda m: console.errors.append(
+        f"console.{m.type}: {m.text} (at {urllib.parse.urlsplit(m.location.get('url', '')).path})")
             if m.type == "error" else None)
     page.on("pageerror", lambda e: console.errors.append(f"pageerror: {e}"))
     return page
