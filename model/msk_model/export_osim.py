@@ -117,10 +117,10 @@ def _display(body: ET.Element, seg: Segment, side: str | None) -> None:
         # from the top of the pelvis shape (0.06 above the pelvis origin, the back joint
         # 0.127 above it) to the top of mjcf's trunk capsule: an OpenSim cylinder has no
         # end spheres to meet the pelvis with
-        bottom = seg.body_to_joint[1] - (seg.inboard_to_joint[1] - 0.06)
+        base = seg.body_to_joint[1] - (seg.inboard_to_joint[1] - 0.06)
         _shape(body, "trunk_shape", "Cylinder",
-               {"radius": 0.12, "half_height": 0.5 * (0.2 - bottom)},
-               (0.0, 0.5 * (0.2 + bottom), 0.0))
+               {"radius": 0.12, "half_height": 0.5 * (0.2 - base)},
+               (0.0, 0.5 * (0.2 + base), 0.0))
         _shape(body, "head_shape", "Sphere", {"radius": 0.1}, (0.0, 0.42, 0.0))
     elif seg.name in ("thigh", "shank"):
         top = side_point(seg.body_to_joint, side)
