@@ -28,6 +28,7 @@ run: install
 lint: install
 	$(VENV)/bin/ruff check model services worker api web cli pyapi tests tools $(wildcard benchmarks)
 	$(PY) tools/size_report.py --check --top 0
+	$(PY) tools/js_size_report.py --check --top 0
 
 typecheck: install
 	$(VENV)/bin/mypy
