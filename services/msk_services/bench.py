@@ -46,7 +46,7 @@ def bench_iteration(spec: ProblemSpec, evaluator: Evaluator) -> dict[str, Any]:
         "node_start_step_saving": grad.node_start_saving,
         "gradient_wall_from_zero_s": full_wall,
         "node_start_wall_saving": 1.0 - first_gradient.wall_s / full_wall,
-        "objective_before": -state.f - state.history[-1]["decrease"]
+        "objective_before": -state.f - state.history[-1].decrease
         if state.history else None,
         "objective_after": -state.f,
         "dt": oracle.problem.model.options.timestep,

@@ -17,15 +17,16 @@ import logging
 import signal
 import threading
 from collections.abc import Callable
-from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
 from msk_services.evaluators import Evaluator
-from msk_services.jobs import Job, JobStatus, JobStore, UnknownJobError
-from msk_services.replay import build_replay, store_replay, text_array
-from msk_services.solve import JumpSolution, Progress, solve
-from msk_services.sqp import SQPState, Status
+from msk_services.iteration import Iteration
+from msk_services.jobs import Job, JobStore, UnknownJobError
+from msk_services.replay import build_replay, store_replay
+from msk_services.solve import JumpSolution, solve
+from msk_services.sqp import SQPState
+from msk_services.status import Status
 
 log = logging.getLogger(__name__)
 
@@ -131,11 +132,10 @@ class Coordinator:
         """Record iterations saved in the state but missing from the store (the
         coordinator died between saving the state and recording the iteration)."""
         state = SQPState.load(outdir / "state")
-        done = {int(r["iteration"]) for r in self.store.iterations(job.id)}
-        max_iterations = job.problem_spec().optimizer.max_iterations
+        done = {r.iteration for r in self.store.iterations(job.id)}
         for h in state.history:
-            if int(h["iteration"]) not in done:
-                self.store.record_iteration(job.id, _record_from_history(h, max_iterations))
+            if h.iteration not in done:
+                self.store.record_iteration(job.id, h)
 
     def _heartbeat(self, job_id: str, done: threading.Event) -> None:
         while not done.wait(self.heartbeat_s):
@@ -145,9 +145,9 @@ class Coordinator:
                 log.warning("job %s: heartbeat failed", job_id, exc_info=True)
 
     def _store_artifacts(self, job_id: str, solution: JumpSolution) -> None:
-        """The exports (``export/<file>``, UTF-8 text as uint8) and the replay."""
+        """The exports (``export/<file>``, UTF-8 bytes) and the replay."""
         for name, text in solution.exports.items():
-            self.store.put_artifact(job_id, f"export/{name}", text_array(text))
+            self.store.put_artifact(job_id, f"export/{name}", text.encode("utf-8"))
         arrays, meta = build_replay(solution.model, solution.trajectory,
                                     solution.standing_com_height_m)
         store_replay(lambda n, a: self.store.put_artifact(job_id, n, a), arrays, meta)
@@ -169,11 +169,9 @@ class Coordinator:
         outdir = self.run_dir(job.id)
         seen = {"iteration": 0, "cancelled": False}
 
-        def on_progress(p: Progress) -> bool:
-            seen["iteration"] = p.iteration
-            record = asdict(p)
-            iterate = record.pop("iterate")
-            self.store.record_iteration(job.id, record, iterate=iterate)
+        def on_progress(record: Iteration) -> bool:
+            seen["iteration"] = record.iteration
+            self.store.record_iteration(job.id, record)
             if self.store.cancel_requested(job.id):
                 seen["cancelled"] = True
                 return True
@@ -191,26 +189,13 @@ class Coordinator:
             self._store_artifacts(job.id, solution)
         except Exception as exc:
             log.exception("job %s failed", job.id)
-            self.store.finish(job.id, JobStatus.FAILED, f"{type(exc).__name__}: {exc}")
+            self.store.finish(job.id, Status.FAILED, f"{type(exc).__name__}: {exc}")
             return
-        status = JobStatus(solution.status.value)
+        status = solution.status
         message = solution.message
-        if status is JobStatus.CANCELLED:
+        if status is Status.CANCELLED:
             message = f"cancelled at iteration {solution.iterations} by request"
         record = {**solution.summary(), "run_dir": str(outdir), "message": message}
         self.store.finish(job.id, status, message, record)
         log.info("job %s: %s", job.id, message)
 
-
-def _record_from_history(h: dict[str, Any], max_iterations: int) -> dict[str, Any]:
-    """An iteration record (the fields of ``Progress``) from a saved history entry."""
-    sim_s = float(h.get("sim_s", 0.0))
-    optimizer_s = float(h.get("optimizer_s", 0.0))
-    record = asdict(Progress(
-        iteration=int(h["iteration"]), max_iterations=max_iterations,
-        objective=float(h["objective"]), jump_height_m=float(h.get("jump_height_m", 0.0)),
-        step_norm=float(h["step_norm"]), trust_radius=float(h["trust_radius"]),
-        iteration_s=sim_s + optimizer_s, sim_s=sim_s, optimizer_s=optimizer_s,
-        sims=int(h.get("sims", 0)), liftoff_time_s=h.get("liftoff_time_s")))
-    record.pop("iterate")
-    return record

@@ -7,8 +7,10 @@ coordinators never claim the same job; iterations are kept in iteration order
 and recording one again replaces it (a resumed run may repeat the last one);
 ``request_cancel`` on a queued job cancels it at once and on a running one sets
 a flag the runner reads between iterations; ``finish`` sets a terminal status;
-``requeue`` puts a cancelled, failed or iteration-limited job back in the queue
-to continue; ``delete`` removes a job that is neither queued nor running, with its
+``requeue`` puts a job whose status is ``resumable`` back in the queue to
+continue; ``progress`` sums up each job's iterations (``JobProgress.of`` is the
+definition) and ``counts`` tells how many jobs have each status; artifacts are
+named bytes; ``delete`` removes a job that is neither queued nor running, with its
 iterations and artifacts; reading never fails because of one row: a row that no
 longer parses (an older version wrote it, say) reads as a job with status
 ``invalid`` and the reason in ``error``; a running job's claimant renews its
@@ -16,37 +18,29 @@ lease with ``heartbeat`` and ``claim_stale`` hands a job whose claimant stopped
 renewing to another; an unknown id raises ``UnknownJobError`` naming the id, a
 state change that is not allowed raises ``JobStateError``.
 
-The implementation is ``msk_services.sqlstore.SqlJobStore`` (SQLite needs no
-server); the protocol speaks in plain values (spec JSON, dicts, arrays).
+The implementations are ``msk_services.sqlstore.SqlJobStore`` (SQLite needs no
+server) and ``msk_services.memstore.MemoryJobStore`` (needs nothing, keeps nothing);
+the protocol speaks in specs, ``Iteration`` records, arrays and bytes.
 """
 
 from __future__ import annotations
 
 import builtins
+import math
 import shutil
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
+from msk_services.iteration import Iteration
 from msk_services.spec import ProblemSpec
+from msk_services.status import Status
 
-
-class JobStatus(StrEnum):
-    QUEUED = "queued"
-    RUNNING = "running"
-    CONVERGED = "converged"
-    STALLED = "stalled"  # the SQP found no acceptable step away from a stationary point
-    ITERATION_LIMIT = "iteration_limit"
-    CANCELLED = "cancelled"
-    FAILED = "failed"
-    INVALID = "invalid"  # its stored record no longer parses; it can only be deleted
-
-    @property
-    def terminal(self) -> bool:
-        return self not in (JobStatus.QUEUED, JobStatus.RUNNING)
+JobStatus = Status
+"""A job's status: the one ``Status`` type (``msk_services.status``)."""
 
 
 class JobError(ValueError):
@@ -108,11 +102,50 @@ class Job:
                 "error": self.error, "result": self.result}
 
 
+@dataclass(frozen=True)
+class JobProgress:
+    """A job's recorded iterations summed up (what a job list shows)."""
+
+    iterations_done: int
+    last_iteration: int
+    best_jump_height_m: float | None  # the largest finite one
+    mean_iteration_s: float | None  # over the finite ones
+    last_objective: float | None  # the last iteration's, if finite
+
+    @classmethod
+    def of(cls, records: Sequence[Iteration]) -> JobProgress | None:
+        """The definition (a store may compute the same in its own query language);
+        None without records."""
+        if not records:
+            return None
+        heights = [r.jump_height_m for r in records if math.isfinite(r.jump_height_m)]
+        times = [r.iteration_s for r in records if math.isfinite(r.iteration_s)]
+        last = records[-1]
+        return cls(iterations_done=len(records), last_iteration=last.iteration,
+                   best_jump_height_m=max(heights) if heights else None,
+                   mean_iteration_s=sum(times) / len(times) if times else None,
+                   last_objective=last.objective if math.isfinite(last.objective) else None)
+
+
+class UnknownArtifactError(JobError):
+    """The job has no artifact of this name."""
+
+    def __init__(self, job_id: str, name: str) -> None:
+        super().__init__(f"job {job_id!r} has no artifact {name!r}")
+        self.job_id = job_id
+        self.name = name
+
+
 class JobStore(Protocol):
     """Where jobs wait, run and are recorded."""
 
     owner: str
     """Who this store claims jobs as (recorded on every job it claims)."""
+
+    @property
+    def backend(self) -> str:
+        """What keeps the jobs: ``sqlite``, ``postgresql``, ``memory``."""
+        ...
 
     def submit(self, spec: ProblemSpec) -> str:
         """Queue a solve of ``spec``; returns the new job's id."""
@@ -129,6 +162,10 @@ class JobStore(Protocol):
     def count(self, status: JobStatus | None = None) -> int:
         ...
 
+    def counts(self) -> dict[str, int]:
+        """How many jobs have each status (every status named, zeros included)."""
+        ...
+
     def claim_next(self) -> Job | None:
         """Atomically mark the oldest queued job running and return it (None: none)."""
         ...
@@ -142,14 +179,18 @@ class JobStore(Protocol):
         """Renew this owner's lease on a running job."""
         ...
 
-    def record_iteration(self, job_id: str, iteration: dict[str, Any],
-                         iterate: np.ndarray | None = None) -> None:
-        """Store one iteration's record (a JSON-ready dict with an int "iteration")
-        and, optionally, its iterate (the controls, float64)."""
+    def record_iteration(self, job_id: str, record: Iteration) -> None:
+        """Store one iteration's record and, if it has one, its iterate (float64, kept
+        bit for bit); recording an iteration number again replaces it."""
         ...
 
-    def iterations(self, job_id: str, after: int = -1) -> builtins.list[dict[str, Any]]:
-        """The recorded iterations numbered above ``after``, in iteration order."""
+    def iterations(self, job_id: str, after: int = -1) -> builtins.list[Iteration]:
+        """The recorded iterations numbered above ``after``, in iteration order, without
+        their iterates."""
+        ...
+
+    def progress(self, job_ids: Sequence[str]) -> dict[str, JobProgress]:
+        """``JobProgress.of`` each job's iterations, for the jobs that have any."""
         ...
 
     def iterate(self, job_id: str, iteration: int) -> np.ndarray | None:
@@ -179,13 +220,17 @@ class JobStore(Protocol):
         artifacts; a queued or running one raises ``JobStateError``."""
         ...
 
-    def put_artifact(self, job_id: str, name: str, array: np.ndarray) -> None:
+    def put_artifact(self, job_id: str, name: str, data: bytes) -> None:
+        """Keep ``data`` as the job's artifact ``name`` (1 to 200 characters),
+        replacing one of the same name."""
         ...
 
-    def get_artifact(self, job_id: str, name: str) -> np.ndarray:
+    def get_artifact(self, job_id: str, name: str) -> bytes:
+        """The bytes put as ``name``; ``UnknownArtifactError`` if there are none."""
         ...
 
     def artifact_names(self, job_id: str) -> builtins.list[str]:
+        """The job's artifact names, sorted."""
         ...
 
 

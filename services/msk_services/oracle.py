@@ -16,7 +16,7 @@ import numpy as np
 
 from msk_model.layout import SAVE_EXTRA
 from msk_services.evaluators import Batch, Evaluation, Evaluator, problem_for
-from msk_services.problem import Outcome
+from msk_services.problem import Outcome, SimStatus
 from msk_services.spec import ProblemSpec
 
 
@@ -159,7 +159,7 @@ class JumpOracle:
                 out = ev.outcome
                 stats.steps += out.steps
                 stats.steps_from_zero += out.steps + round(t_start / dt)
-                if out.status == "diverged":
+                if out.status is SimStatus.DIVERGED:
                     stats.diverged += 1
                     continue  # no information: leave the component at zero
                 g[i] = (-out.objective - f0) / step

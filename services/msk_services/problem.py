@@ -31,7 +31,7 @@ class Outcome:
     penalty: float
     liftoff_time_s: float | None
     peak_vgrf_n: float
-    status: str
+    status: SimStatus
     message: str
     steps: int
 
@@ -114,5 +114,5 @@ class JumpProblem:
             value = -np.inf
         return Outcome(objective=float(value), jump_height_m=float(height),
                        penalty=float(penalty), liftoff_time_s=r.liftoff_time,
-                       peak_vgrf_n=float(r.peak_vgrf), status=r.status.value,
+                       peak_vgrf_n=float(r.peak_vgrf), status=r.status,
                        message=r.message, steps=r.steps)

@@ -10,6 +10,7 @@ from them, at any frame rate up to the recorded one. World frame: metres, y up.
 
 from __future__ import annotations
 
+import io
 import json
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -129,30 +130,33 @@ def replay_json(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], *,
     }
 
 
-def store_replay(put: Callable[[str, np.ndarray], None], arrays: Mapping[str, np.ndarray],
+def store_replay(put: Callable[[str, bytes], None], arrays: Mapping[str, np.ndarray],
                  meta: Mapping[str, Any]) -> None:
-    """Save the replay through ``put(name, array)``: ``replay/<name>`` per array and
-    ``replay/meta`` as UTF-8 JSON bytes (uint8)."""
+    """Save the replay through ``put(name, data)``: ``replay/<name>`` per array (float64,
+    as .npy bytes) and ``replay/meta`` as UTF-8 JSON."""
     for name, a in arrays.items():
-        put(f"replay/{name}", np.asarray(a, dtype=np.float64))
-    put("replay/meta", text_array(json.dumps(meta)))
+        put(f"replay/{name}", npy_bytes(np.asarray(a, dtype=np.float64)))
+    put("replay/meta", json.dumps(meta).encode("utf-8"))
 
 
-def load_replay(get: Callable[[str], np.ndarray],
+def load_replay(get: Callable[[str], bytes],
                 names: Callable[[], list[str]]) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """The arrays and meta saved by :func:`store_replay` (``KeyError`` if none were)."""
     stored = [n for n in names() if n.startswith("replay/")]
     if "replay/meta" not in stored:
         raise KeyError("replay/meta")
-    meta = json.loads(array_text(get("replay/meta")))
-    arrays = {n[len("replay/"):]: get(n) for n in stored if n != "replay/meta"}
+    meta = json.loads(get("replay/meta").decode("utf-8"))
+    arrays = {n[len("replay/"):]: npy_array(get(n)) for n in stored if n != "replay/meta"}
     return arrays, meta
 
 
-def text_array(text: str) -> np.ndarray:
-    """UTF-8 bytes of ``text`` as a uint8 array (how files are kept as artifacts)."""
-    return np.frombuffer(text.encode("utf-8"), dtype=np.uint8).copy()
+def npy_bytes(a: np.ndarray) -> bytes:
+    """``a`` as .npy file bytes (no pickle)."""
+    buf = io.BytesIO()
+    np.save(buf, a, allow_pickle=False)
+    return buf.getvalue()
 
 
-def array_text(a: np.ndarray) -> str:
-    return np.asarray(a, dtype=np.uint8).tobytes().decode("utf-8")
+def npy_array(data: bytes) -> np.ndarray:
+    """The array of .npy bytes, loaded without pickle."""
+    return np.asarray(np.load(io.BytesIO(data), allow_pickle=False))

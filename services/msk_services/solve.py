@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 from typing import Any
@@ -22,6 +22,7 @@ import numpy as np
 from msk_model.model import JumpModel
 from msk_model.simulate import Excitations, Trajectory, simulate
 from msk_services.evaluators import Evaluator
+from msk_services.iteration import Iteration
 from msk_services.oracle import JumpOracle
 from msk_services.problem import JumpProblem, Outcome
 from msk_services.results import export_texts, jsonable, jump_metrics, write_outputs
@@ -31,25 +32,6 @@ from msk_services.sqp import OptimizationResult, SQPOptions, SQPState, Status, m
 
 class RunDirError(ValueError):
     """The run directory does not hold a resumable run of this spec."""
-
-
-@dataclass
-class Progress:
-    """What a listener hears after every iteration."""
-
-    iteration: int
-    max_iterations: int
-    objective: float
-    jump_height_m: float
-    step_norm: float
-    trust_radius: float
-    iteration_s: float
-    sim_s: float
-    optimizer_s: float
-    sims: int
-    liftoff_time_s: float | None
-    iterate: np.ndarray | None = field(default=None, repr=False, compare=False)
-    """The controls after this iteration (in [0, 1], the optimizer's unknowns)."""
 
 
 def sqp_options(spec: ProblemSpec, max_iterations: int | None = None) -> SQPOptions:
@@ -75,10 +57,11 @@ def _load_state(spec: ProblemSpec, outdir: Path, resume: bool) -> SQPState | Non
 
 
 def _progress_callback(oracle: JumpOracle, outdir: Path | None, max_iterations: int,
-                       on_progress: Callable[[Progress], bool | None] | None
+                       on_progress: Callable[[Iteration], bool | None] | None
                        ) -> Callable[[SQPState], bool]:
-    """The SQP's callback: save the state, complete the iteration's history entry (jump
-    height, lift-off, penalty, time split), tell ``on_progress``; True cancels."""
+    """The SQP's callback: save the state, complete the iteration's record (jump height,
+    lift-off, penalty, time split), tell ``on_progress`` (the record with its iterate);
+    True cancels."""
     last: dict[str, float] = {"t": time.perf_counter(), "sim": oracle.sim_wall_s,
                               "sims": oracle.sims}
 
@@ -88,34 +71,32 @@ def _progress_callback(oracle: JumpOracle, outdir: Path | None, max_iterations: 
 
     def callback(st: SQPState) -> bool:
         save(st)
-        if not st.history or st.history[-1]["iteration"] != st.iteration:
+        if not st.history or st.history[-1].iteration != st.iteration:
             return False  # the SQP stopped without a new accepted step: nothing to report
         now = time.perf_counter()
         out = oracle.evaluate(st.x).outcome
-        h = st.history[-1]
         sim_s = oracle.sim_wall_s - last["sim"]
         it_s = now - last["t"]
-        h.update({"jump_height_m": out.jump_height_m, "liftoff_time_s": out.liftoff_time_s,
-                  "penalty": out.penalty, "sim_s": sim_s, "optimizer_s": it_s - sim_s,
-                  "sims": oracle.sims - last["sims"],
-                  "node_start_saving": oracle.stats.node_start_saving})
+        record = st.history[-1].with_problem(
+            max_iterations=max_iterations, jump_height_m=out.jump_height_m,
+            liftoff_time_s=out.liftoff_time_s, penalty=out.penalty, iteration_s=it_s,
+            sim_s=sim_s, optimizer_s=it_s - sim_s, sims=int(oracle.sims - last["sims"]),
+            node_start_saving=oracle.stats.node_start_saving)
+        st.history[-1] = record
         save(st)
-        progress = Progress(iteration=st.iteration, max_iterations=max_iterations,
-                            objective=-st.f, jump_height_m=out.jump_height_m,
-                            step_norm=h["step_norm"], trust_radius=st.radius, iteration_s=it_s,
-                            sim_s=sim_s, optimizer_s=it_s - sim_s,
-                            sims=int(oracle.sims - last["sims"]),
-                            liftoff_time_s=out.liftoff_time_s, iterate=st.x.copy())
         last.update(t=now, sim=oracle.sim_wall_s, sims=oracle.sims)
-        return bool(on_progress(progress)) if on_progress else False
+        if on_progress is None:
+            return False
+        return bool(on_progress(record.with_problem(iterate=st.x.copy())))
 
     return callback
 
 
 def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path | None = None, *,
           resume: bool = False, max_iterations: int | None = None,
-          on_progress: Callable[[Progress], bool | None] | None = None) -> JumpSolution:
-    """Solve ``spec``; ``on_progress`` returning True cancels after that iteration.
+          on_progress: Callable[[Iteration], bool | None] | None = None) -> JumpSolution:
+    """Solve ``spec``; ``on_progress(record)`` hears every iteration (``record.iterate``
+    set) and returning True cancels after it.
 
     With ``outdir`` the SQP state is saved there after every iteration; with ``resume``
     the run continues from ``outdir``'s saved state, which must come from the same spec,
@@ -247,7 +228,8 @@ class JumpSolution:
         out = Path(outdir)
         out.mkdir(parents=True, exist_ok=True)
         write_outputs(out, self.model, self.trajectory, self.problem.node_times,
-                      self.node_excitations, self.optimization.history, self.metrics,
+                      self.node_excitations, [h.to_dict() for h in self.optimization.history],
+                      self.metrics,
                       exports=self.exports, report=report)
         path = out / "result.json"
         path.write_text(json.dumps(self.summary(), indent=2, default=jsonable))

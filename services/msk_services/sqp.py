@@ -20,13 +20,18 @@ import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 import qpsolvers
 from scipy.optimize import nnls
+
+from msk_services.iteration import Iteration
+from msk_services.status import Status
+
+__all__ = ["Iteration", "OptimizationResult", "Oracle", "SQPOptions", "SQPState", "Status",
+           "iterate", "kkt_residual", "minimize", "projected_gradient", "start"]
 
 
 class Oracle(Protocol):
@@ -44,15 +49,6 @@ class Oracle(Protocol):
         """(g, A) at x, for steps up to ``radius`` (a finite-difference oracle takes
         no difference step larger than the region the gradient is used in)."""
         ...
-
-
-class Status(StrEnum):
-    RUNNING = "running"
-    CONVERGED = "converged"
-    STALLED = "stalled"  # no acceptable step although the point is not stationary
-    ITERATION_LIMIT = "iteration_limit"
-    CANCELLED = "cancelled"
-    FAILED = "failed"
 
 
 @dataclass(frozen=True)
@@ -92,7 +88,7 @@ class SQPState:
     restarts: int = 0
     status: Status = Status.RUNNING
     message: str = ""
-    history: list[dict[str, Any]] = field(default_factory=list)
+    history: list[Iteration] = field(default_factory=list)
 
     def save(self, path: Path) -> None:
         """Write the state to ``path`` (.npz of arrays + JSON of the rest)."""
@@ -102,7 +98,8 @@ class SQPState:
                  scalars=np.array([self.f, self.radius, self.grad_radius]))
         meta = {"iteration": self.iteration, "evaluations": self.evaluations,
                 "restarts": self.restarts,
-                "status": self.status.value, "message": self.message, "history": self.history}
+                "status": self.status.value, "message": self.message,
+                "history": [h.to_dict() for h in self.history]}
         tmp.replace(path.with_suffix(".npz"))
         path.with_suffix(".json").write_text(json.dumps(meta, indent=1))
 
@@ -119,7 +116,7 @@ class SQPState:
                    iteration=int(meta["iteration"]), evaluations=int(meta["evaluations"]),
                    restarts=int(meta.get("restarts", 0)),
                    status=Status(meta["status"]), message=str(meta["message"]),
-                   history=list(meta["history"]))
+                   history=[Iteration.from_dict(h) for h in meta["history"]])
 
 
 @dataclass(frozen=True)
@@ -132,7 +129,7 @@ class OptimizationResult:
     message: str
     iterations: int
     evaluations: int
-    history: list[dict[str, Any]]
+    history: list[Iteration]
 
     @property
     def success(self) -> bool:
@@ -142,6 +139,7 @@ class OptimizationResult:
         d = asdict(self)
         d["x"] = self.x.tolist()
         d["status"] = self.status.value
+        d["history"] = [h.to_dict() for h in self.history]
         return d
 
 
@@ -250,12 +248,11 @@ def _accept(oracle: Oracle, state: SQPState, x_new: np.ndarray, f_new: float,
                                                    np.asarray(c_new), g_new, A_new)
     state.radius = radius
     state.iteration += 1
-    state.history.append({
-        "iteration": state.iteration, "objective": -state.f, "f": state.f,
-        "decrease": df, "step_norm": step, "trust_radius": radius, "rho": rho,
-        "violation": _violation(state.c),
-        "projected_gradient": projected_gradient(state.x, state.g, lb, ub),
-        "gradient_s": grad_s, "wall_s": time.perf_counter() - t0})
+    state.history.append(Iteration(
+        iteration=state.iteration, objective=-state.f, f=state.f, decrease=df,
+        step_norm=step, trust_radius=radius, rho=float(rho), violation=_violation(state.c),
+        projected_gradient=projected_gradient(state.x, state.g, lb, ub),
+        gradient_s=grad_s, wall_s=time.perf_counter() - t0))
     _check_convergence(state, lb, ub, options)
     return state
 
@@ -329,7 +326,7 @@ def _check_convergence(state: SQPState, lb: np.ndarray, ub: np.ndarray,
         return
     w = options.ftol_window
     if len(state.history) >= w and feasible:
-        recent = sum(h["decrease"] for h in state.history[-w:])
+        recent = sum(h.decrease for h in state.history[-w:])
         if abs(recent) <= options.ftol:
             kkt = kkt_residual(state, lb, ub)
             stationary = kkt <= options.stationary_pg

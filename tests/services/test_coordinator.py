@@ -15,8 +15,9 @@ import pytest
 
 from msk_services.coordinator import Coordinator
 from msk_services.evaluators import LocalEvaluator
+from msk_services.iteration import Iteration
 from msk_services.jobs import JobStatus, JobStore
-from msk_services.replay import array_text, load_replay, replay_json
+from msk_services.replay import load_replay, replay_json
 from msk_services.results import EXPORTS
 from msk_services.spec import OptimizerSpec, ProblemSpec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
@@ -60,10 +61,10 @@ def test_a_queued_job_runs_to_its_limit_with_every_iteration_recorded(
     assert "iteration limit" in job.message
     assert job.started_at is not None and job.finished_at is not None
     its = store.iterations(job_id)
-    assert [r["iteration"] for r in its] == [1, 2]
-    assert all(r["max_iterations"] == 2 and np.isfinite(r["objective"]) for r in its)
+    assert [r.iteration for r in its] == [1, 2]
+    assert all(r.max_iterations == 2 and np.isfinite(r.objective) for r in its)
     assert job.result is not None and job.result["iterations"] == 2
-    assert job.result["objective"] == pytest.approx(its[-1]["objective"])
+    assert job.result["objective"] == pytest.approx(its[-1].objective)
     assert SQPState.load(run_dir / "state").iteration == 2
 
 
@@ -76,7 +77,7 @@ def test_a_job_cancelled_mid_run_stops_within_one_iteration(
     def cancel_after_first_iteration() -> None:
         while not store.iterations(job_id):
             time.sleep(0.01)
-        asked["at"] = store.iterations(job_id)[-1]["iteration"]
+        asked["at"] = store.iterations(job_id)[-1].iteration
         store.request_cancel(job_id)
 
     canceller = threading.Thread(target=cancel_after_first_iteration, daemon=True)
@@ -85,7 +86,7 @@ def test_a_job_cancelled_mid_run_stops_within_one_iteration(
     canceller.join(timeout=5)
     job = store.get(job_id)
     assert job.status is JobStatus.CANCELLED, job.message
-    stopped_at = store.iterations(job_id)[-1]["iteration"]
+    stopped_at = store.iterations(job_id)[-1].iteration
     assert asked["at"] <= stopped_at <= asked["at"] + 1 < 3
     assert job.message == f"cancelled at iteration {stopped_at} by request"
     assert job.result is not None and job.result["iterations"] == stopped_at
@@ -104,9 +105,8 @@ class CrashAfterFirstIteration:
     def __getattr__(self, name: str) -> Any:
         return getattr(self.inner, name)
 
-    def record_iteration(self, job_id: str, iteration: dict[str, Any],
-                         iterate: np.ndarray | None = None) -> None:
-        self.inner.record_iteration(job_id, iteration, iterate)
+    def record_iteration(self, job_id: str, record: Iteration) -> None:
+        self.inner.record_iteration(job_id, record)
         raise Crash
 
 
@@ -120,13 +120,13 @@ def test_a_restarted_coordinator_resumes_the_running_job_bit_for_bit(
     with pytest.raises(Crash):
         crashing.run_once()
     assert store.get(job_id).status is JobStatus.RUNNING  # as a dead coordinator leaves it
-    assert [r["iteration"] for r in store.iterations(job_id)] == [1]
+    assert [r.iteration for r in store.iterations(job_id)] == [1]
 
     restarted = coordinator(store, evaluator, tmp_path / "runs")
     assert restarted.recover() == 1
     job = store.get(job_id)
     assert job.status is JobStatus.ITERATION_LIMIT, job.message
-    assert [r["iteration"] for r in store.iterations(job_id)] == [1, 2]
+    assert [r.iteration for r in store.iterations(job_id)] == [1, 2]
     resumed = SQPState.load(restarted.run_dir(job_id) / "state")
     whole = SQPState.load(uninterrupted[2] / "state")
     assert resumed.iteration == whole.iteration == 2
@@ -141,9 +141,8 @@ def test_a_stopped_coordinator_leaves_its_job_running_for_the_next(
     first = coordinator(store, evaluator, tmp_path / "runs")
 
     class StopAfterFirst(CrashAfterFirstIteration):
-        def record_iteration(self, job_id: str, iteration: dict[str, Any],
-                             iterate: np.ndarray | None = None) -> None:
-            self.inner.record_iteration(job_id, iteration, iterate)
+        def record_iteration(self, job_id: str, record: Iteration) -> None:
+            self.inner.record_iteration(job_id, record)
             first.stop()
 
     first.store = StopAfterFirst(store)  # type: ignore[assignment]
@@ -165,7 +164,7 @@ def test_a_finished_job_keeps_its_iterates_exports_and_replay_in_the_store(
     assert x2 is not None and np.array_equal(x2, final.x)
     names = store.artifact_names(job_id)
     for export in EXPORTS:
-        stored = array_text(store.get_artifact(job_id, f"export/{export}"))
+        stored = store.get_artifact(job_id, f"export/{export}").decode("utf-8")
         assert stored == (run_dir / export).read_text()
     arrays, meta = load_replay(lambda n: store.get_artifact(job_id, n), lambda: names)
     doc = replay_json(arrays, meta, job_id=job_id, fps=50.0)

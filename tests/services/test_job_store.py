@@ -1,7 +1,7 @@
-"""The job-store contract, one suite for every implementation (add PostgreSQL to
-``STORES`` and it runs the same tests): submission and claim order, atomic
-claims across connections, iterations in order, cancellation, finishing, and
-errors that name an unknown id."""
+"""The job-store contract, one suite for every implementation (SQLite, PostgreSQL and
+the in-memory store run the same tests): submission and claim order, atomic claims
+across connections, iterations in order, progress and counts, artifacts, cancellation,
+finishing, and errors that name an unknown id."""
 
 from __future__ import annotations
 
@@ -26,13 +26,17 @@ from pydantic import BaseModel, ValidationError
 from pydantic.fields import FieldInfo
 
 from msk_model.muscles import ACTUATORS
+from msk_services.iteration import Iteration
 from msk_services.jobs import (
     JobError,
+    JobProgress,
     JobStateError,
     JobStatus,
     JobStore,
+    UnknownArtifactError,
     UnknownJobError,
 )
+from msk_services.memstore import MemoryDatabase, MemoryJobStore
 from msk_services.spec import (
     CONSTRAINT_RANGE,
     GROUND_LIMIT,
@@ -46,7 +50,6 @@ from msk_services.spec import (
 )
 from msk_services.sqlstore import (
     SqlJobStore,
-    UnknownArtifactError,
     alembic_config,
     artifacts,
     iterations,
@@ -57,12 +60,14 @@ from msk_services.sqlstore import (
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_test_{os.getpid()}")
+_MEMORY: dict[Path, MemoryDatabase] = {}  # one in-memory "database" per test directory
 
 # name -> factory(tmp_path) giving a new store on a fresh database; the factory may
 # be called again with the same path for a second connection to the same database
 STORES: dict[str, Callable[[Path], JobStore]] = {
     "sqlite": lambda tmp: SqlJobStore(sqlite_url(tmp / "sql.db")),
     "postgresql": lambda tmp: SqlJobStore(POSTGRES.url(tmp)),
+    "memory": lambda tmp: MemoryJobStore(_MEMORY.setdefault(tmp, MemoryDatabase())),
 }
 # the SQL databases, for the cases beyond the protocol (artifacts, migrations)
 SQL_URLS: dict[str, Callable[[Path], str]] = {
@@ -152,15 +157,84 @@ def test_iterations_come_back_in_order_and_a_repeat_replaces(store: JobStore) ->
     job_id = store.submit(spec("a"))
     other = store.submit(spec("b"))
     for k in (2, 1, 3):
-        store.record_iteration(job_id, {"iteration": k, "objective": float(k)})
-    store.record_iteration(other, {"iteration": 1, "objective": -1.0})
-    store.record_iteration(job_id, {"iteration": 3, "objective": 30.0})
-    assert store.iterations(job_id) == [{"iteration": 1, "objective": 1.0},
-                                        {"iteration": 2, "objective": 2.0},
-                                        {"iteration": 3, "objective": 30.0}]
-    assert store.iterations(other) == [{"iteration": 1, "objective": -1.0}]
+        store.record_iteration(job_id, Iteration(iteration=k, objective=float(k)))
+    store.record_iteration(other, Iteration(iteration=1, objective=-1.0))
+    store.record_iteration(job_id, Iteration(iteration=3, objective=30.0))
+    assert _json(store.iterations(job_id)) == _json([
+        Iteration(iteration=1, objective=1.0), Iteration(iteration=2, objective=2.0),
+        Iteration(iteration=3, objective=30.0)])
+    assert _json(store.iterations(other)) == _json([Iteration(iteration=1, objective=-1.0)])
     with pytest.raises(JobError, match="iteration"):
-        store.record_iteration(job_id, {"objective": 1.0})
+        store.record_iteration(job_id, {"objective": 1.0})  # type: ignore[arg-type]
+
+
+def _json(records: list[Iteration]) -> list[dict[str, Any]]:
+    return [r.to_json() for r in records]
+
+
+def test_a_record_comes_back_whole_with_its_numbers_exact(store: JobStore) -> None:
+    job_id = store.submit(spec("a"))
+    record = Iteration(iteration=1, objective=-0.31, f=0.31, decrease=1e-300,
+                       step_norm=float("nan"), trust_radius=0.2, rho=-math.inf,
+                       violation=0.0, projected_gradient=5e-324, gradient_s=0.5,
+                       wall_s=12.0, max_iterations=5, jump_height_m=0.31,
+                       liftoff_time_s=None, penalty=1.0 / 3.0, iteration_s=12.5, sim_s=11.0,
+                       optimizer_s=1.5, sims=433, node_start_saving=0.25)
+    store.record_iteration(job_id, record)
+    (back,) = store.iterations(job_id)
+    assert back.to_json() == record.to_json() and back.iterate is None
+    assert math.isnan(back.step_norm) and back.rho == -math.inf
+
+
+def test_progress_is_the_definition_over_the_records(store: JobStore) -> None:
+    job_id, other, idle = (store.submit(spec(n)) for n in ("a", "b", "idle"))
+    records = [Iteration(iteration=1, objective=-0.2, jump_height_m=0.2, iteration_s=2.0),
+               Iteration(iteration=2, objective=-0.3, jump_height_m=float("nan"),
+                         iteration_s=math.inf),
+               Iteration(iteration=4, objective=float("nan"), jump_height_m=0.25,
+                         iteration_s=4.0)]
+    for r in records:
+        store.record_iteration(job_id, r)
+    store.record_iteration(other, Iteration(iteration=1, objective=-0.1, jump_height_m=0.1))
+    got = store.progress([job_id, other, idle, "nosuchjob"])
+    assert set(got) == {job_id, other}
+    assert got[job_id] == JobProgress.of(records) == JobProgress(
+        iterations_done=3, last_iteration=4, best_jump_height_m=0.25, mean_iteration_s=3.0,
+        last_objective=None)
+    assert got[other].mean_iteration_s is None and got[other].last_objective == -0.1
+    assert store.progress([]) == {}
+
+
+def test_counts_name_every_status(store: JobStore) -> None:
+    ids = [store.submit(spec(f"j{i}")) for i in range(3)]
+    store.claim_next()
+    store.request_cancel(ids[2])
+    assert store.counts() == {**{s.value: 0 for s in JobStatus}, "queued": 1, "running": 1,
+                              "cancelled": 1}
+
+
+def test_artifacts_are_bytes_kept_exactly_and_a_repeat_replaces(store: JobStore) -> None:
+    job_id = store.submit(spec("a"))
+    other = store.submit(spec("b"))
+    blobs = {"export/grf.sto": "time\tFy\n0.0\t745.5\n".encode(),
+             "replay/time": np.arange(5.0).tobytes(), "empty": b"",
+             "binary": bytes(range(256)) * 40}
+    for name, data in blobs.items():
+        store.put_artifact(job_id, name, data)
+    store.put_artifact(other, "binary", b"other")
+    assert {n: store.get_artifact(job_id, n) for n in blobs} == blobs
+    assert store.artifact_names(job_id) == sorted(blobs)
+    store.put_artifact(job_id, "binary", b"again")
+    assert store.get_artifact(job_id, "binary") == b"again"
+    assert store.get_artifact(other, "binary") == b"other"
+    with pytest.raises(UnknownArtifactError, match="nosuch"):
+        store.get_artifact(job_id, "nosuch")
+    with pytest.raises(UnknownJobError, match="nosuchjob"):
+        store.put_artifact("nosuchjob", "x", b"")
+    with pytest.raises(JobError, match="bytes"):
+        store.put_artifact(job_id, "array", np.zeros(3))  # type: ignore[arg-type]
+    with pytest.raises(JobError, match="name"):
+        store.put_artifact(job_id, "x" * 201, b"")
 
 
 def test_cancel_flags_a_running_job_and_cancels_a_queued_one(store: JobStore) -> None:
@@ -226,12 +300,12 @@ def test_iterates_round_trip_bit_for_bit(store: JobStore) -> None:
     job_id = store.submit(spec("a"))
     x = np.random.default_rng(1).random(432)
     x[3] = 1.0 / 3.0
-    store.record_iteration(job_id, {"iteration": 1, "objective": -0.2}, iterate=x)
-    store.record_iteration(job_id, {"iteration": 2, "objective": -0.3})
+    store.record_iteration(job_id, Iteration(iteration=1, objective=-0.2, iterate=x))
+    store.record_iteration(job_id, Iteration(iteration=2, objective=-0.3))
     back = store.iterate(job_id, 1)
     assert back is not None and back.dtype == np.float64 and np.array_equal(back, x)
     assert store.iterate(job_id, 2) is None and store.iterate(job_id, 7) is None
-    assert [r["iteration"] for r in store.iterations(job_id, after=1)] == [2]
+    assert [r.iteration for r in store.iterations(job_id, after=1)] == [2]
 
 
 def test_a_lease_passes_on_only_when_its_holder_goes_quiet(
@@ -255,7 +329,7 @@ def test_unknown_ids_raise_an_error_naming_the_id(store: JobStore) -> None:
         lambda: store.requeue("nosuchjob"), lambda: store.heartbeat("nosuchjob"),
         lambda: store.iterate("nosuchjob", 1),
         lambda: store.request_cancel("nosuchjob"), lambda: store.cancel_requested("nosuchjob"),
-        lambda: store.record_iteration("nosuchjob", {"iteration": 1}),
+        lambda: store.record_iteration("nosuchjob", Iteration(iteration=1)),
         lambda: store.finish("nosuchjob", JobStatus.FAILED, "x")]
     for call in calls:
         with pytest.raises(UnknownJobError, match="nosuchjob"):
@@ -277,29 +351,22 @@ def sql_store(sql_url: str) -> Iterator[SqlJobStore]:
     s.close()
 
 
-def test_artifacts_round_trip_exactly_and_a_repeat_replaces(sql_store: SqlJobStore) -> None:
+def test_an_older_versions_array_artifacts_read_as_bytes(sql_store: SqlJobStore) -> None:
     job_id = sql_store.submit(spec("a"))
-    rng = np.random.default_rng(7)
-    excitations = rng.random((16, 27))
-    trajectory = rng.standard_normal((1401, 60)).astype(np.float32)
-    flags = np.array([[True, False], [False, True]])
-    for name, a in (("excitations", excitations), ("trajectory", trajectory),
-                    ("flags", flags), ("scalar", np.float64(np.pi))):
-        sql_store.put_artifact(job_id, name, a)
-    for name, a in (("excitations", excitations), ("trajectory", trajectory),
-                    ("flags", flags), ("scalar", np.asarray(np.pi))):
-        back = sql_store.get_artifact(job_id, name)
-        assert back.dtype == a.dtype and back.shape == a.shape
-        assert np.array_equal(back, a)
-    assert sql_store.artifact_names(job_id) == ["excitations", "flags", "scalar", "trajectory"]
-    sql_store.put_artifact(job_id, "excitations", np.zeros(3))
-    assert np.array_equal(sql_store.get_artifact(job_id, "excitations"), np.zeros(3))
-    with pytest.raises(UnknownArtifactError, match="nosuch"):
-        sql_store.get_artifact(job_id, "nosuch")
-    with pytest.raises(UnknownJobError, match="nosuchjob"):
-        sql_store.put_artifact("nosuchjob", "x", np.zeros(1))
-    with pytest.raises(JobError, match="object arrays"):
-        sql_store.put_artifact(job_id, "objects", np.array([{"a": 1}], dtype=object))
+    text = "time\tFy\n0.0\t745.5\n"
+    poses = np.random.default_rng(7).standard_normal((3, 10, 3))
+    for name, a in (("export/grf.sto", np.frombuffer(text.encode(), dtype=np.uint8)),
+                    ("replay/body_pos", poses)):
+        buf = io.BytesIO()
+        np.savez_compressed(buf, allow_pickle=False, array=a)  # how they were stored
+        with sql_store.engine.begin() as conn:
+            conn.execute(sa.insert(artifacts).values(job_id=job_id, name=name,
+                                                     dtype=a.dtype.str, shape="[]",
+                                                     data=buf.getvalue(), created_at=0.0))
+    assert sql_store.get_artifact(job_id, "export/grf.sto").decode() == text
+    back = np.load(io.BytesIO(sql_store.get_artifact(job_id, "replay/body_pos")),
+                   allow_pickle=False)
+    assert back.dtype == poses.dtype and np.array_equal(back, poses)
 
 
 class _Boom:
@@ -330,13 +397,12 @@ def test_the_claiming_store_is_recorded_as_owner(sql_store: SqlJobStore) -> None
 
 def test_iteration_fields_are_columns_and_the_rest_round_trips(sql_store: SqlJobStore) -> None:
     job_id = sql_store.submit(spec("a"))
-    record = {"iteration": 1, "max_iterations": 5, "objective": -0.31, "jump_height_m": 0.31,
-              "step_norm": float("nan"), "trust_radius": 0.2, "iteration_s": 12.5,
-              "sim_s": 11.0, "optimizer_s": 1.5, "sims": 433, "liftoff_time_s": None}
+    record = Iteration(iteration=1, max_iterations=5, objective=-0.31, jump_height_m=0.31,
+                       step_norm=float("nan"), trust_radius=0.2, iteration_s=12.5,
+                       sim_s=11.0, optimizer_s=1.5, sims=433, liftoff_time_s=None)
     sql_store.record_iteration(job_id, record)
     (back,) = sql_store.iterations(job_id)
-    assert back.keys() == record.keys() and np.isnan(back.pop("step_norm"))
-    assert back == {k: v for k, v in record.items() if k != "step_norm"}
+    assert back.to_json() == record.to_json() and np.isnan(back.step_norm)
     with sql_store.engine.connect() as conn:
         row = conn.execute(sa.text("SELECT objective, jump_height_m, iteration_s "
                                    "FROM iterations")).one()
@@ -449,11 +515,11 @@ def test_a_finished_job_is_deleted_with_its_records_and_others_stay(store: JobSt
     done, other, waiting = (store.submit(spec(n)) for n in ("done", "other", "waiting"))
     for job_id in (done, other):
         assert store.claim_next() is not None
-        store.record_iteration(job_id, {"iteration": 1, "objective": -0.1},
-                               iterate=np.arange(3.0))
+        store.record_iteration(job_id, Iteration(iteration=1, objective=-0.1,
+                                                 iterate=np.arange(3.0)))
         store.finish(job_id, JobStatus.ITERATION_LIMIT, "iteration limit reached", {"a": 1})
-    store.put_artifact(done, "excitations", np.ones(4))
-    store.put_artifact(other, "excitations", np.zeros(4))
+    store.put_artifact(done, "excitations", b"done")
+    store.put_artifact(other, "excitations", b"other")
     store.delete(done)
     with pytest.raises(UnknownJobError, match=done):
         store.get(done)
@@ -461,9 +527,9 @@ def test_a_finished_job_is_deleted_with_its_records_and_others_stay(store: JobSt
         store.iterations(done)
     with pytest.raises(UnknownJobError):
         store.delete(done)
-    assert store.iterations(other) == [{"iteration": 1, "objective": -0.1}]
+    assert _json(store.iterations(other)) == _json([Iteration(iteration=1, objective=-0.1)])
     assert np.array_equal(store.iterate(other, 1), np.arange(3.0))  # type: ignore[arg-type]
-    assert np.array_equal(store.get_artifact(other, "excitations"), np.zeros(4))
+    assert store.get_artifact(other, "excitations") == b"other"
     assert [j.id for j in store.list()] == [other, waiting]
     with pytest.raises(JobStateError, match="queued"):
         store.delete(waiting)
@@ -475,9 +541,9 @@ def test_a_finished_job_is_deleted_with_its_records_and_others_stay(store: JobSt
 
 def test_out_of_range_arguments_read_as_nothing(store: JobStore) -> None:
     job_id = store.submit(spec("a"))
-    store.record_iteration(job_id, {"iteration": 1})
+    store.record_iteration(job_id, Iteration(iteration=1))
     assert store.iterations(job_id, after=2**63) == []
-    assert [r["iteration"] for r in store.iterations(job_id, after=-(2**63))] == [1]
+    assert [r.iteration for r in store.iterations(job_id, after=-(2**63))] == [1]
     assert store.iterate(job_id, 2**63) is None and store.iterate(job_id, -1) is None
     for odd in ("a\x00b", "x" * 40, ""):
         with pytest.raises(UnknownJobError):
@@ -533,10 +599,10 @@ def test_rows_that_no_longer_parse_read_as_invalid(sql_store: SqlJobStore) -> No
 
 def test_an_iteration_row_that_no_longer_parses_reads_as_such(sql_store: SqlJobStore) -> None:
     job_id = sql_store.submit(spec("a"))
-    sql_store.record_iteration(job_id, {"iteration": 1, "objective": -0.1})
+    sql_store.record_iteration(job_id, Iteration(iteration=1, objective=-0.1))
     with sql_store.engine.begin() as conn:
         conn.execute(sa.insert(iterations).values(job_id=job_id, iteration=2, objective=-0.2,
                                                   extra="{broken"))
     first, second = sql_store.iterations(job_id)
-    assert first == {"iteration": 1, "objective": -0.1}
-    assert second["iteration"] == 2 and second["objective"] == -0.2 and "invalid" in second
+    assert first.to_json() == Iteration(iteration=1, objective=-0.1).to_json()
+    assert second.iteration == 2 and second.objective == -0.2 and second.invalid is not None

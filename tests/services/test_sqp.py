@@ -114,7 +114,7 @@ def test_resume_reproduces_the_uninterrupted_run_bit_for_bit(tmp_path: Path) -> 
     assert rest.iterations == whole.iterations
     assert np.array_equal(rest.x, whole.x)
     assert rest.f == whole.f
-    assert [h["f"] for h in rest.history] == [h["f"] for h in whole.history]
+    assert [h.f for h in rest.history] == [h.f for h in whole.history]
 
 
 def test_iteration_limit_is_reported() -> None:

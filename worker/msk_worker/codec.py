@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from msk_services.evaluators import Batch, Evaluation
-from msk_services.problem import Outcome
+from msk_services.problem import Outcome, SimStatus
 
 Payload = dict[str, Any]
 
@@ -70,7 +70,7 @@ def encode_evaluations(evs: list[Evaluation]) -> Payload:
     numbers = np.array([[getattr(e.outcome, k) if getattr(e.outcome, k) is not None else np.nan
                          for k in _OUTCOME_NUMBERS] for e in evs], dtype=np.float64)
     return {"numbers": encode_array(numbers.reshape(len(evs), len(_OUTCOME_NUMBERS))),
-            "status": [e.outcome.status for e in evs],
+            "status": [str(e.outcome.status) for e in evs],
             "message": [e.outcome.message for e in evs],
             "saved_states": [_opt(e.saved_states) for e in evs]}
 
@@ -84,7 +84,7 @@ def decode_evaluations(p: Payload) -> list[Evaluation]:
         objective, height, penalty, liftoff, peak, steps = (float(v) for v in row)
         outcome = Outcome(objective=objective, jump_height_m=height, penalty=penalty,
                           liftoff_time_s=None if np.isnan(liftoff) else liftoff,
-                          peak_vgrf_n=peak, status=str(status), message=str(message),
+                          peak_vgrf_n=peak, status=SimStatus(status), message=str(message),
                           steps=int(steps))
         out.append(Evaluation(outcome, _unopt(saved)))
     return out
