@@ -23,12 +23,10 @@ from pathlib import Path
 PACKAGES = ("model", "services", "worker", "api", "web", "cli")
 MAX_MODULE = 400
 MAX_FUNCTION = 60
-# Known exceptions, each to be removed by the part of issue 12 that splits it (the API
-# routers per tag, the CLI's parser and command modules, the store protocol).
+# Known exceptions, each to be removed by the part of issue 12 that splits it (the CLI's
+# parser and command modules).
 KNOWN = {
     "cli/msk_cli/main.py", "cli/msk_cli/main.py:build_parser",
-    "api/msk_api/app.py", "api/msk_api/app.py:create_app",
-    "services/msk_services/sqlstore.py",
 }
 _C_START = re.compile(r"^[A-Za-z_][\w \*]*?\b(\w+)\s*\(")
 

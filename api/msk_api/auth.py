@@ -4,10 +4,8 @@ constant time."""
 from __future__ import annotations
 
 import hmac
-from collections.abc import Callable
-from typing import Annotated
 
-from fastapi import Header, HTTPException, status
+from fastapi import HTTPException, status
 
 
 def bearer_token(authorization: str | None) -> str | None:
@@ -29,15 +27,11 @@ def token_matches(given: str | None, expected: str) -> bool:
     return hmac.compare_digest(given.encode("latin-1", "replace"), expected.encode("utf-8"))
 
 
-def require_token(token: str | None) -> Callable[..., None]:
-    """A FastAPI dependency refusing (401) requests without ``token``; None: no check."""
-
-    def authorize(authorization: Annotated[str | None, Header()] = None) -> None:
-        if token is None:
-            return
-        if not token_matches(bearer_token(authorization), token):
-            raise HTTPException(status.HTTP_401_UNAUTHORIZED,
-                                "this server needs 'Authorization: Bearer <MSK_API_TOKEN>'",
-                                headers={"WWW-Authenticate": "Bearer"})
-
-    return authorize
+def refuse_without(token: str | None, authorization: str | None) -> None:
+    """Raise 401 unless ``authorization`` carries ``token``; None: no check."""
+    if token is None:
+        return
+    if not token_matches(bearer_token(authorization), token):
+        raise HTTPException(status.HTTP_401_UNAUTHORIZED,
+                            "this server needs 'Authorization: Bearer <MSK_API_TOKEN>'",
+                            headers={"WWW-Authenticate": "Bearer"})

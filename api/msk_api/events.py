@@ -1,8 +1,9 @@
 """Server-sent events: one feed per watched job, polled once for all its listeners.
 
-A ``JobFeed`` polls the store (job, then the iterations it has not seen; in a
-worker thread) every ``poll_s`` while anyone listens, and wakes its listeners
-when something changed; 50 browsers on one job cost one poll, not 50.
+A ``JobFeed`` polls the store (job, then the iterations it has not seen, then, if
+anything changed, the job's ``progress``; in a worker thread) every ``poll_s`` while
+anyone listens, and wakes its listeners when something changed; 50 browsers on one
+job cost one poll, not 50.
 ``job_events`` turns a feed into the event sequence of docs/api.md: ``status``
 first, ``iteration`` per recorded iteration (id = its number) after
 ``after``, ``status`` on every change, ``end`` when the job is terminal.
@@ -18,8 +19,8 @@ from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from msk_model.io import finite_or_none
-from msk_services.jobs import Job
+from msk_services.iteration import Iteration
+from msk_services.jobs import Job, JobProgress, JobStore
 
 log = logging.getLogger(__name__)
 
@@ -29,21 +30,23 @@ class JobFeed:
     """The latest view of one job; ``version`` grows with every change."""
 
     job_id: str
-    fetch_job: Callable[[str], Job]
-    fetch_iterations: Callable[[str, int], list[dict[str, Any]]]
+    store: JobStore
     poll_s: float
     job: Job | None = None
-    iterations: list[dict[str, Any]] = field(default_factory=list)
+    iterations: list[Iteration] = field(default_factory=list)
+    progress: JobProgress | None = None
     version: int = 0
     listeners: int = 0
     _changed: asyncio.Condition = field(default_factory=asyncio.Condition)
     _task: asyncio.Task[None] | None = None
 
     def _poll(self) -> bool:
-        job = self.fetch_job(self.job_id)  # the job first: a terminal job's iterations are all in
-        last = self.iterations[-1]["iteration"] if self.iterations else -1
-        new = self.fetch_iterations(self.job_id, last)
+        job = self.store.get(self.job_id)  # the job first: a terminal job's iterations are all in
+        last = self.iterations[-1].iteration if self.iterations else -1
+        new = self.store.iterations(self.job_id, last)
         changed = bool(new) or self.job is None or _key(job) != _key(self.job)
+        if changed:
+            self.progress = self.store.progress([self.job_id]).get(self.job_id)
         self.job = job
         self.iterations.extend(new)
         return changed
@@ -90,11 +93,8 @@ def _key(job: Job) -> tuple[str, bool, str, float | None]:
 class EventHub:
     """The feeds of the jobs being watched (a feed lives while it has listeners)."""
 
-    def __init__(self, fetch_job: Callable[[str], Job],
-                 fetch_iterations: Callable[[str, int], list[dict[str, Any]]],
-                 poll_s: float) -> None:
-        self._fetch_job = fetch_job
-        self._fetch_iterations = fetch_iterations
+    def __init__(self, store: JobStore, poll_s: float) -> None:
+        self.store = store
         self.poll_s = poll_s
         self._feeds: dict[str, JobFeed] = {}
 
@@ -103,7 +103,7 @@ class EventHub:
         when new, so its ``job`` is set (``UnknownJobError`` propagates)."""
         feed = self._feeds.get(job_id)
         if feed is None:
-            feed = JobFeed(job_id, self._fetch_job, self._fetch_iterations, self.poll_s)
+            feed = JobFeed(job_id, self.store, self.poll_s)
             await asyncio.to_thread(feed._poll)
             feed = self._feeds.setdefault(job_id, feed)
         feed.attach()
@@ -128,28 +128,28 @@ def sse(event: str, data: Any, event_id: int | None = None) -> dict[str, Any]:
 
 
 async def job_events(hub: EventHub, job_id: str, after: int,
-                     summary: Callable[[Job, list[dict[str, Any]]], dict[str, Any]],
+                     summary: Callable[[Job, JobProgress | None], dict[str, Any]],
                      keepalive_s: float) -> AsyncIterator[dict[str, Any]]:
     """docs/api.md's event sequence for ``job_id``, from iteration ``after`` on.
-    ``summary(job, iterations)`` renders a JobSummary. Ends after ``end``."""
+    ``summary(job, progress)`` renders a JobSummary. Ends after ``end``."""
     feed = await hub.feed(job_id)
     try:
         assert feed.job is not None
         version = feed.version
         job = feed.job
-        yield sse("status", summary(job, feed.iterations))
+        yield sse("status", summary(job, feed.progress))
         last_key = _key(job)
         while True:
             for record in list(feed.iterations):
-                if record["iteration"] > after:
-                    yield sse("iteration", finite_or_none(record), record["iteration"])
-                    after = record["iteration"]
+                if record.iteration > after:
+                    yield sse("iteration", record.to_json(), record.iteration)
+                    after = record.iteration
             job = feed.job
             if _key(job) != last_key:
                 last_key = _key(job)
-                yield sse("status", summary(job, feed.iterations))
+                yield sse("status", summary(job, feed.progress))
             if job.status.terminal:
-                yield sse("end", summary(job, feed.iterations))
+                yield sse("end", summary(job, feed.progress))
                 return
             if not await feed.wait_newer(version, keepalive_s):
                 yield {"comment": "keep-alive"}

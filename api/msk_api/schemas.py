@@ -6,7 +6,8 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from msk_services.jobs import Job, JobStatus
+from msk_services.iteration import Iteration as IterationRecord
+from msk_services.jobs import Job, JobProgress, JobStatus
 from msk_services.spec import ProblemSpec
 
 
@@ -31,24 +32,24 @@ class JobSummary(BaseModel):
     eta_s: float | None = Field(description="running jobs: upper bound from the budget")
 
     @classmethod
-    def of(cls, job: Job, progress: dict[str, Any] | None) -> JobSummary:
+    def of(cls, job: Job, progress: JobProgress | None) -> JobSummary:
         spec = _spec_of(job)
         budget = spec.optimizer.max_iterations if spec is not None else 0
-        p = progress or {}
-        done = int(p.get("iterations_done", 0))
-        last = int(p.get("last_iteration", 0))
-        per_it = p.get("mean_iteration_s")
+        done = progress.iterations_done if progress else 0
+        last = progress.last_iteration if progress else 0
+        per_it = progress.mean_iteration_s if progress else None
         eta = None
         if job.status is JobStatus.RUNNING and per_it is not None:
-            eta = max(0, budget - last) * float(per_it)
+            eta = max(0, budget - last) * per_it
         return cls(id=job.id, name=job.name, status=job.status, created_at=job.created_at,
                    started_at=job.started_at, finished_at=job.finished_at,
                    updated_at=job.updated_at, message=job.message, error=job.error,
                    cancel_requested=job.cancel_requested, owner=job.owner,
                    iterations_done=done, max_iterations=budget,
                    n_unknowns=spec.n_unknowns if spec is not None else 0,
-                   best_jump_height_m=p.get("best_jump_height_m"),
-                   last_objective=p.get("last_objective"), seconds_per_iteration=per_it,
+                   best_jump_height_m=progress.best_jump_height_m if progress else None,
+                   last_objective=progress.last_objective if progress else None,
+                   seconds_per_iteration=per_it,
                    eta_s=eta)
 
 
@@ -64,7 +65,7 @@ class JobDetail(JobSummary):
     result: dict[str, Any] | None
 
     @classmethod
-    def of_job(cls, job: Job, progress: dict[str, Any] | None) -> JobDetail:
+    def of_job(cls, job: Job, progress: JobProgress | None) -> JobDetail:
         summary = JobSummary.of(job, progress)
         return cls(**summary.model_dump(), spec=_spec_of(job), result=job.result)
 
@@ -77,19 +78,36 @@ class JobPage(BaseModel):
 
 
 class Iteration(BaseModel):
-    model_config = ConfigDict(extra="allow")
+    """``msk_services.iteration.Iteration.to_json()``, field for field (a test holds the
+    two equal); null where a number is not finite or was not recorded."""
+
+    model_config = ConfigDict(extra="forbid")
 
     iteration: int
-    max_iterations: int | None = None
-    objective: float | None = None
-    jump_height_m: float | None = None
+    objective: float | None = Field(None, description="-f, to be maximized (m)")
+    f: float | None = None
+    decrease: float | None = None
     step_norm: float | None = None
     trust_radius: float | None = None
+    rho: float | None = None
+    violation: float | None = None
+    projected_gradient: float | None = None
+    gradient_s: float | None = None
+    wall_s: float | None = None
+    max_iterations: int | None = None
+    jump_height_m: float | None = None
+    liftoff_time_s: float | None = None
+    penalty: float | None = None
     iteration_s: float | None = None
     sim_s: float | None = None
     optimizer_s: float | None = None
     sims: int | None = None
-    liftoff_time_s: float | None = None
+    node_start_saving: float | None = None
+    invalid: str | None = Field(None, description="why a stored record did not parse")
+
+    @classmethod
+    def of(cls, record: IterationRecord) -> Iteration:
+        return cls(**record.to_json())
 
 
 class IterationPage(BaseModel):
@@ -147,6 +165,12 @@ class WorkerList(BaseModel):
     mode: Literal["embedded", "distributed"]
     workers: list[Worker]
     error: str | None = None
+
+
+class StatusList(BaseModel):
+    statuses: list[JobStatus] = Field(description="every job status")
+    resumable: list[JobStatus] = Field(description="those POST /jobs/{id}/resume accepts")
+    terminal: list[JobStatus] = Field(description="those of a finished job")
 
 
 class Health(BaseModel):

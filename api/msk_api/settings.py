@@ -1,25 +1,20 @@
-"""What ``msk serve`` is configured with: read from the environment once, at the entry point."""
+"""What ``msk serve`` is configured with: the shared ``msk_services.settings.Settings``
+(data directory, database, run directories, broker) and the API's own limits, read
+from the environment once, at the entry point (``ApiSettings.from_env``)."""
 
 from __future__ import annotations
 
-import os
-from collections.abc import Mapping
-from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
-from msk_services.sqlstore import database_url
+from msk_services.settings import Settings
 
 
-class ApiSettings(BaseModel):
-    """The API's settings. Defaults live here; ``from_env`` applies ``MSK_*`` overrides."""
+class ApiSettings(Settings):
+    """The API's settings. Defaults live here and in ``Settings``; ``from_env`` applies
+    ``MSK_*`` overrides (``MSK_API_TOKEN``, ``MSK_ALLOWED_HOSTS``, ...)."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
-
-    data_dir: Path = Field(Path("data"), description="SQLite database and run directories")
-    database_url: str | None = Field(None, description="default: SQLite in data_dir")
-    broker_url: str | None = Field(None, description="set: distributed mode (Celery)")
     api_token: str | None = Field(None, description="bearer token for mutating requests")
     allowed_hosts: tuple[str, ...] | None = Field(
         None, description="Host header names served besides the loopback names "
@@ -46,26 +41,3 @@ class ApiSettings(BaseModel):
     @property
     def mode(self) -> Literal["embedded", "distributed"]:
         return "distributed" if self.broker_url else "embedded"
-
-    @property
-    def resolved_database_url(self) -> str:
-        return database_url(self.database_url or self.data_dir / "msk.db")
-
-    @property
-    def runs_dir(self) -> Path:
-        return self.data_dir / "runs"
-
-    @classmethod
-    def from_env(cls, env: Mapping[str, str] | None = None, **overrides: object
-                 ) -> ApiSettings:
-        """Settings from ``MSK_<FIELD>`` variables (``MSK_DATA_DIR``, ``MSK_DATABASE_URL``,
-        ``MSK_BROKER_URL``, ``MSK_API_TOKEN``, ``MSK_ALLOWED_HOSTS``, ...); keyword
-        ``overrides`` (command-line flags) win. Empty variables count as unset."""
-        e = os.environ if env is None else env
-        values: dict[str, object] = {}
-        for key in cls.model_fields:
-            value = e.get(f"MSK_{key.upper()}")
-            if value:
-                values[key] = value
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        return cls.model_validate(values)

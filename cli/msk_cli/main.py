@@ -286,10 +286,19 @@ def cmd_bench_distributed(args: argparse.Namespace) -> int:
     return 0
 
 
-def _store(args: argparse.Namespace) -> Any:
-    from msk_services.sqlstore import SqlJobStore, database_url
+def _settings(args: argparse.Namespace) -> Any:
+    """The shared settings (``msk_services.settings``: default data/msk.db and data/runs,
+    as ``msk serve``), with ``--db`` and ``--runs`` on top."""
+    from msk_services.settings import Settings
 
-    return SqlJobStore(database_url(args.db))
+    return Settings.from_env(database_url=getattr(args, "db", None),
+                             runs_dir=getattr(args, "runs", None))
+
+
+def _store(args: argparse.Namespace, settings: Any = None) -> Any:
+    from msk_services.sqlstore import SqlJobStore
+
+    return SqlJobStore((settings or _settings(args)).resolved_database_url)
 
 
 def cmd_coordinator(args: argparse.Namespace) -> int:
@@ -299,8 +308,9 @@ def cmd_coordinator(args: argparse.Namespace) -> int:
 
     logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
                         stream=sys.stderr)
-    store = _store(args)
-    coord = Coordinator(store, lambda: _evaluator(args), Path(args.runs))
+    settings = _settings(args)
+    store = _store(args, settings)
+    coord = Coordinator(store, lambda: _evaluator(args), settings.runs_dir)
     try:
         if args.once:
             coord.recover()
@@ -436,15 +446,15 @@ def build_parser() -> argparse.ArgumentParser:
     sv.add_argument("--loglevel", default="INFO")
     sv.set_defaults(func=cmd_serve, broker=None)
 
-    db_default = os.environ.get("MSK_DATABASE_URL") or os.environ.get("MSK_JOBS_DB",
-                                                                      "runs/jobs.db")
+    db_default = None  # msk_services.settings: $MSK_DATABASE_URL, else data/msk.db
     co = sub.add_parser("coordinator", help="run queued jobs from the job store, resuming "
                                              "any left running")
     co.add_argument("--db", default=db_default,
                     help="job store: a database URL (sqlite:///..., postgresql://...) or an SQLite "
-                         "file (default: $MSK_DATABASE_URL, $MSK_JOBS_DB or runs/jobs.db)")
-    co.add_argument("--runs", default=os.environ.get("MSK_RUNS_DIR", "runs/jobs"),
-                    help="run directories, one per job (default: $MSK_RUNS_DIR or runs/jobs)")
+                         "file (default: $MSK_DATABASE_URL, else data/msk.db as msk serve)")
+    co.add_argument("--runs", default=None,
+                    help="run directories, one per job (default: $MSK_RUNS_DIR, else "
+                         "data/runs as msk serve)")
     co.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),
                     help="Redis URL: simulations on Celery workers (default: "
                          "$MSK_BROKER_URL; unset: this machine's threads)")

@@ -18,6 +18,7 @@ import time
 import uuid
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -66,7 +67,7 @@ class MemoryJobStore:
             raise UnknownJobError(job_id)
         return entry
 
-    def _update(self, entry: _Entry, **changes: object) -> Job:
+    def _update(self, entry: _Entry, **changes: Any) -> Job:
         entry.job = dataclasses.replace(entry.job, updated_at=time.time(), **changes)
         return entry.job
 
@@ -197,7 +198,7 @@ class MemoryJobStore:
                 raise JobStateError(job_id, f"job {job_id} is {job.status.value}; only a "
                                     "cancelled, failed or iteration-limited job can be "
                                     "resumed")
-            changes: dict[str, object] = {}
+            changes: dict[str, Any] = {}
             if spec is not None:
                 changes = {"spec": spec.model_dump_json(), "parsed_spec": spec}
             return self._update(entry, status=Status.QUEUED, finished_at=None,

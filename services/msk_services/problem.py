@@ -17,6 +17,8 @@ from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimResult, SimStatus
 from msk_services.spec import ProblemSpec
 
+__all__ = ["EXTENSORS", "JumpProblem", "Outcome", "SimStatus"]
+
 EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
 
 

@@ -18,6 +18,12 @@ from alembic.config import Config
 from sqlalchemy.dialects import postgresql, sqlite
 from sqlalchemy.engine import Connection, Engine
 
+from msk_services.settings import database_url, sqlite_url
+
+__all__ = ["JOB_COLUMNS", "MIGRATIONS", "alembic_config", "artifacts", "database_url",
+           "default_owner", "iterations", "jobs", "make_engine", "metadata", "sqlite_url",
+           "upsert"]
+
 MIGRATIONS = Path(__file__).with_name("migrations")
 
 # Iteration fields kept as columns (when they are finite floats); everything else,
@@ -73,22 +79,6 @@ JOB_COLUMNS = (jobs.c.id, jobs.c.name, jobs.c.spec, jobs.c.status, jobs.c.create
                jobs.c.cancel_requested, jobs.c.owner, jobs.c.error, jobs.c.heartbeat_at,
                jobs.c.updated_at)
 """The columns ``sqlrows.job_from_row`` reads, in its order."""
-
-
-def sqlite_url(path: Path | str) -> str:
-    """The SQLAlchemy URL of an SQLite file."""
-    return f"sqlite:///{Path(path)}"
-
-
-def database_url(value: str | Path) -> str:
-    """``value`` if it is a database URL (has ``://``), else the URL of that SQLite file;
-    a ``postgresql://`` URL gets the psycopg 3 driver."""
-    text = str(value)
-    if "://" not in text:
-        return sqlite_url(Path(text))
-    if text.startswith(("postgresql://", "postgres://")):
-        return "postgresql+psycopg://" + text.split("://", 1)[1]
-    return text
 
 
 def alembic_config(connection: Connection) -> Config:

@@ -41,6 +41,6 @@ RESUMABLE: frozenset[Status] = frozenset({Status.CANCELLED, Status.FAILED,
                                           Status.ITERATION_LIMIT})
 
 
-def ordered(statuses: frozenset[Status]) -> list[str]:
-    """``statuses``' values in the order of ``Status`` (for JSON)."""
-    return [s.value for s in Status if s in statuses]
+def ordered(statuses: frozenset[Status]) -> list[Status]:
+    """``statuses`` in the order of ``Status`` (for JSON and menus)."""
+    return [s for s in Status if s in statuses]

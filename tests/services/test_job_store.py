@@ -216,7 +216,7 @@ def test_counts_name_every_status(store: JobStore) -> None:
 def test_artifacts_are_bytes_kept_exactly_and_a_repeat_replaces(store: JobStore) -> None:
     job_id = store.submit(spec("a"))
     other = store.submit(spec("b"))
-    blobs = {"export/grf.sto": "time\tFy\n0.0\t745.5\n".encode(),
+    blobs = {"export/grf.sto": b"time\tFy\n0.0\t745.5\n",
              "replay/time": np.arange(5.0).tobytes(), "empty": b"",
              "binary": bytes(range(256)) * 40}
     for name, data in blobs.items():

@@ -38,13 +38,14 @@ from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import parse_qsl, urlsplit
 
+from msk_services.settings import Settings, SettingsError
+
+__all__ = ["DEFAULT_BROKER", "DEFAULT_QUEUE", "TASK_NAME", "SettingsError", "WorkerSettings",
+           "tls_options"]
+
 DEFAULT_BROKER = "redis://127.0.0.1:6379/0"
 DEFAULT_QUEUE = "msk.simulations"
 TASK_NAME = "msk.evaluate_batch"
-
-
-class SettingsError(ValueError):
-    """A setting that cannot be used; the message names it."""
 
 
 def _redact(url: str) -> str:
@@ -121,12 +122,17 @@ class WorkerSettings:
                 raise SettingsError(f"{name} must be >= 1, got {getattr(self, name)}")
 
     @classmethod
-    def from_env(cls, env: Mapping[str, str] | None = None, **overrides: Any) -> WorkerSettings:
-        """Settings from ``env`` (default ``os.environ``); ``overrides`` that are
-        not None win (command-line options)."""
+    def from_env(cls, env: Mapping[str, str] | None = None, *, shared: Settings | None = None,
+                 **overrides: Any) -> WorkerSettings:
+        """Settings from ``env`` (default ``os.environ``): the broker from the process's
+        ``shared`` settings (read from ``env`` when not given), the rest from the
+        variables above; ``overrides`` that are not None win (command-line options)."""
         env = os.environ if env is None else env
+        shared = Settings.from_env(env) if shared is None else shared
         values: dict[str, Any] = {}
-        names = {"broker_url": "MSK_BROKER_URL", "result_backend": "MSK_RESULT_BACKEND",
+        if shared.broker_url:
+            values["broker_url"] = shared.broker_url
+        names = {"result_backend": "MSK_RESULT_BACKEND",
                  "queue": "MSK_QUEUE", "namespace": "MSK_NAMESPACE"}
         for attr, var in names.items():
             if env.get(var):
