@@ -23,12 +23,8 @@ from pathlib import Path
 PACKAGES = ("model", "services", "worker", "api", "web", "cli", "pyapi")
 MAX_MODULE = 400
 MAX_FUNCTION = 60
-# Known exceptions, each to be removed by the part of issue 12 that splits it (the API
-# routers per tag, the store protocol).
-KNOWN = {
-    "api/msk_api/app.py", "api/msk_api/app.py:create_app",
-    "services/msk_services/sqlstore.py",
-}
+# Known exceptions to the limits: none since issue 12 split the API, the store and the CLI.
+KNOWN: set[str] = set()
 _C_START = re.compile(r"^[A-Za-z_][\w \*]*?\b(\w+)\s*\(")
 
 

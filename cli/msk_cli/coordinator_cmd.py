@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-from pathlib import Path
 
 from msk_cli import runtime
 from msk_cli.argtypes import positive_float
@@ -19,8 +17,9 @@ def register(commands: Commands, parents: Parents) -> None:
                              parents=[parents.db, parents.evaluator, parents.loglevel],
                              help="run queued jobs from the job store, resuming any left "
                                   "running")
-    co.add_argument("--runs", default=os.environ.get("MSK_RUNS_DIR", "runs/jobs"),
-                    help="run directories, one per job (default: $MSK_RUNS_DIR or runs/jobs)")
+    co.add_argument("--runs", default=None,
+                    help="run directories, one per job (default: $MSK_RUNS_DIR, else "
+                         "data/runs as msk serve)")
     co.add_argument("--poll", type=positive_float, default=1.0,
                     help="seconds between queue checks")
     co.add_argument("--once", action="store_true",
@@ -37,7 +36,7 @@ def cmd_coordinator(args: argparse.Namespace) -> int:
     logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
                         stream=sys.stderr)
     store = runtime.store(args)
-    coord = Coordinator(store, lambda: runtime.evaluator(args), Path(args.runs))
+    coord = Coordinator(store, lambda: runtime.evaluator(args), runtime.settings(args).runs_dir)
     try:
         if args.once:
             coord.recover()

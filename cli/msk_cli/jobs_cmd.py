@@ -11,9 +11,9 @@ from msk_cli import output, runtime
 from msk_cli.argtypes import readable_file
 from msk_cli.parents import Parents
 from msk_cli.parser import Commands
+from msk_services.status import Status
 
-STATUSES = ["queued", "running", "converged", "stalled", "iteration_limit", "cancelled",
-            "failed", "invalid"]
+STATUSES = [s.value for s in Status]
 LIST_COLUMNS = {"id": "id", "status": "status", "name": "name", "created_at": "created",
                 "message": "message"}
 ITERATION_COLUMNS = {"iteration": "iteration", "objective": "objective (m)",

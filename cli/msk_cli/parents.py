@@ -39,12 +39,10 @@ def build_parents() -> Parents:
     js.add_argument("--json", action="store_true",
                     help="print one JSON document (the machine-readable output)")
 
-    db_default = os.environ.get("MSK_DATABASE_URL") or os.environ.get("MSK_JOBS_DB",
-                                                                      "runs/jobs.db")
-    db = _parent()
-    db.add_argument("--db", default=db_default,
+    db = _parent()  # the default is msk_services.settings': $MSK_DATABASE_URL, else data/msk.db
+    db.add_argument("--db", default=None,
                     help="job store: a database URL (sqlite:///..., postgresql://...) or an SQLite "
-                         "file (default: $MSK_DATABASE_URL, $MSK_JOBS_DB or runs/jobs.db)")
+                         "file (default: $MSK_DATABASE_URL, else data/msk.db as msk serve)")
 
     ev = _parent()
     ev.add_argument("--broker", default=os.environ.get("MSK_BROKER_URL"),

@@ -19,7 +19,7 @@ NAME_CHARS = 12
 
 
 class IterationReport(Protocol):
-    """What the reporter reads of an iteration (``msk_services.solve.Progress``)."""
+    """What the reporter reads of an iteration (``msk_services.iteration.Iteration``)."""
 
     @property
     def iteration(self) -> int: ...

@@ -52,17 +52,27 @@ def evaluator(args: argparse.Namespace) -> Any:
     return ev
 
 
+def settings(args: argparse.Namespace) -> Any:
+    """The shared settings (``msk_services.settings``: default data/msk.db and data/runs,
+    as ``msk serve``), with ``--db`` and ``--runs`` on top."""
+    from msk_services.settings import Settings
+
+    return Settings.from_env(database_url=getattr(args, "db", None),
+                             runs_dir=getattr(args, "runs", None))
+
+
 def store(args: argparse.Namespace) -> Any:
-    """The job store at ``--db``; a database that cannot be opened is a UsageError
-    naming ``--db`` (the password hidden)."""
+    """The job store at ``--db`` (else the settings' database); a database that cannot
+    be opened is a UsageError naming ``--db`` (the password hidden)."""
     from sqlalchemy.exc import SQLAlchemyError
 
-    from msk_services.sqlstore import SqlJobStore, database_url
+    from msk_services.sqlstore import SqlJobStore
 
+    url = settings(args).resolved_database_url
     try:
-        return SqlJobStore(database_url(args.db))
+        return SqlJobStore(url)
     except (SQLAlchemyError, ValueError) as exc:
-        raise UsageError(f"--db {redact(args.db)}: cannot open the job store: "
+        raise UsageError(f"--db {redact(url)}: cannot open the job store: "
                          f"{first_line(exc)}") from None
 
 

@@ -62,4 +62,6 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         write_trajectory_csv(outdir / "trajectory.csv", model, tr)
         (outdir / "result.json").write_text(json.dumps(out, indent=2))
     output.emit(out, args.json)
-    return 0 if res.status.value != "diverged" else 3
+    from msk_model.simulate import SimStatus
+
+    return 0 if res.status != SimStatus.DIVERGED else 3

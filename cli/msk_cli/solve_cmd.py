@@ -14,8 +14,9 @@ from msk_cli.argtypes import readable_file, spec_field
 from msk_cli.parents import Parents
 from msk_cli.parser import Commands
 from msk_cli.progress import SolveProgress
+from msk_services.status import Status
 
-DONE = ("converged", "iteration_limit", "cancelled")
+DONE = (Status.CONVERGED, Status.ITERATION_LIMIT, Status.CANCELLED)
 """Optimizer statuses that exit 0; any other exits 4."""
 
 
@@ -83,4 +84,4 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(json.dumps(summary, default=float))
     else:
         output.render(summary)
-    return 0 if solution.status.value in DONE else 4
+    return 0 if solution.status in DONE else 4

@@ -13,7 +13,7 @@ CLI, above ``msk_api`` and ``msk_worker`` (it may use the Celery evaluator); onl
 """
 
 from msk_opt.api import Solution, examples, load_spec, solve
-from msk_services.solve import Progress
+from msk_services.iteration import Iteration as Progress
 from msk_services.spec import ProblemSpec, SpecError
 
 __all__ = ["ProblemSpec", "Progress", "Solution", "SpecError", "examples", "load_spec",

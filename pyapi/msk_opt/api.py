@@ -19,8 +19,9 @@ from msk_model.objective import liftoff_time
 from msk_model.simulate import Trajectory
 from msk_services import spec as specs
 from msk_services.evaluators import Evaluator, LocalEvaluator
+from msk_services.iteration import Iteration as Progress
 from msk_services.results.figures import paper_figures
-from msk_services.solve import JumpSolution, Progress
+from msk_services.solve import JumpSolution
 from msk_services.solve import solve as solve_spec
 from msk_services.spec import ProblemSpec
 
@@ -167,7 +168,8 @@ class Solution:
         tr = self.recording
         return paper_figures(self.raw.model, tr, liftoff_time(tr),
                              self.raw.standing_com_height_m, self.node_times,
-                             self.controls, self.raw.optimization.history)
+                             self.controls,
+                             [h.to_dict() for h in self.raw.optimization.history])
 
     def write(self, outdir: str | PathLike[str], *, report: bool = True) -> Path:
         """Write result.json, the exports (coordinates.mot, activations.sto, forces.sto,

@@ -17,6 +17,8 @@ from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimResult, SimStatus
 from msk_services.spec import ProblemSpec
 
+__all__ = ["EXTENSORS", "JumpProblem", "Outcome", "SimStatus"]
+
 EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
 
 
@@ -31,7 +33,7 @@ class Outcome:
     penalty: float
     liftoff_time_s: float | None
     peak_vgrf_n: float
-    status: str
+    status: SimStatus
     message: str
     steps: int
 
@@ -114,5 +116,5 @@ class JumpProblem:
             value = -np.inf
         return Outcome(objective=float(value), jump_height_m=float(height),
                        penalty=float(penalty), liftoff_time_s=r.liftoff_time,
-                       peak_vgrf_n=float(r.peak_vgrf), status=r.status.value,
+                       peak_vgrf_n=float(r.peak_vgrf), status=r.status,
                        message=r.message, steps=r.steps)

@@ -107,15 +107,10 @@ def browser() -> Iterator[Any]:
             b.close()
 
 
-# A server without GET /statuses (before the API has it) answers 404, which Chromium logs;
-# the dashboard then uses its built-in statuses (static/statuses.js).
-NO_STATUSES_ENDPOINT = "status of 404 (Not Found) (at /statuses)"
-
-
 @dataclass
 class Console:
     errors: list[str] = field(default_factory=list)
-    allowed: list[str] = field(default_factory=lambda: [NO_STATUSES_ENDPOINT])
+    allowed: list[str] = field(default_factory=list)
 
     def unexpected(self) -> list[str]:
         return [e for e in self.errors if not any(a in e for a in self.allowed)]

@@ -84,21 +84,15 @@ def test_figure9_panels_have_readable_ticks(server: Server, page: Any, browser: 
         phone.context.close()
 
 
-def test_statuses_come_from_the_api_when_it_has_them(server: Server, page: Any) -> None:
-    """The dashboard uses GET /statuses where the server answers it, its built-in copy
-    (and says so) where it does not."""
-    try:
-        expected = server.api("GET", "/statuses")
-        source = "api"
-    except Exception:  # an API without the endpoint (404)
-        expected, source = None, "built-in"
+def test_statuses_come_from_the_api(server: Server, page: Any) -> None:
+    """The dashboard uses the statuses GET /statuses names (msk_services.status)."""
+    expected = server.api("GET", "/statuses")
     page.goto(f"{server.url}/#/")
     page.locator("#jobs-table").wait_for()
-    assert page.evaluate("document.documentElement.dataset.statuses") == source
+    assert page.evaluate("document.documentElement.dataset.statuses") == "api"
     options = page.locator("#status-filter option").evaluate_all(
         "els => els.map((e) => e.value).filter(Boolean)")
-    if expected is not None:
-        assert options == expected["statuses"]
+    assert options == expected["statuses"]
     assert {"queued", "running", "converged", "iteration_limit", "invalid"} <= set(options)
 
 
