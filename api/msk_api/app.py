@@ -56,6 +56,7 @@ from msk_api.schemas import (
     WorkerList,
 )
 from msk_api.settings import ApiSettings
+from msk_api.studies_routes import studies_router
 from msk_model.io import finite_or_none
 from msk_model.muscles import ACTUATORS
 from msk_model.skeleton import coordinate_names
@@ -252,6 +253,7 @@ def create_app(settings: ApiSettings, store: SqlJobStore, *,
                          defaults=ProblemSpec())
 
     app.include_router(model_export_router)
+    app.include_router(studies_router(store, settings, run_root))
 
     @app.get("/examples", response_model=ExampleList, tags=["service"])
     def example_specs() -> ExampleList:

@@ -1,5 +1,6 @@
-"""Embedded mode: the coordinator on a thread of the API process, simulations on this
-machine's C threads (``LocalEvaluator``). Distributed mode leaves jobs to
+"""Embedded mode: the coordinators on threads of the API process (``MSK_MAX_RUNNING`` jobs
+at once, ``msk_services.pool``), simulations on this machine's C threads
+(``LocalEvaluator``, one per running job). Distributed mode leaves jobs to
 ``msk coordinator`` and the Celery workers instead."""
 
 from __future__ import annotations
@@ -9,9 +10,10 @@ import socket
 import threading
 from pathlib import Path
 
-from msk_services.coordinator import Coordinator
 from msk_services.evaluators import LocalEvaluator
-from msk_services.jobs import JobStore
+from msk_services.pool import CoordinatorPool, PoolSettings, slot_owner
+from msk_services.sqlstore import SqlJobStore
+from msk_services.studies.store import StudyStore
 
 log = logging.getLogger(__name__)
 
@@ -23,13 +25,24 @@ def embedded_owner(data_dir: Path) -> str:
 
 
 class EmbeddedRunner:
-    """Runs queued jobs one at a time in a background thread until ``stop``."""
+    """Runs queued jobs, ``pool.max_running`` at a time, on background threads until
+    ``stop``; held study variants are released as their base jobs end."""
 
-    def __init__(self, store: JobStore, runs_dir: Path, *, threads: int | None = None,
-                 write_report: bool = True, poll_s: float = 0.5) -> None:
+    def __init__(self, store: SqlJobStore, runs_dir: Path, *, threads: int | None = None,
+                 write_report: bool = True, poll_s: float = 0.5,
+                 pool: PoolSettings | None = None) -> None:
         self.evaluator = LocalEvaluator(threads)
-        self.coordinator = Coordinator(store, lambda: self.evaluator, runs_dir,
-                                       write_report=write_report)
+
+        def store_for(k: int) -> SqlJobStore:
+            return store if k == 0 else SqlJobStore(store.url, owner=slot_owner(store.owner, k))
+
+        def evaluator_for(k: int) -> LocalEvaluator:
+            return self.evaluator if k == 0 else LocalEvaluator(threads)
+
+        self.pool = CoordinatorPool(store_for, evaluator_for, runs_dir, pool or PoolSettings(),
+                                    write_report=write_report,
+                                    before_claim=StudyStore(store).release_ready)
+        self.coordinator = self.pool.coordinators[0]
         self.poll_s = poll_s
         self._thread: threading.Thread | None = None
 
@@ -44,7 +57,7 @@ class EmbeddedRunner:
 
     def _serve(self) -> None:
         try:
-            self.coordinator.serve_forever(self.poll_s)
+            self.pool.serve_forever(self.poll_s)
         except Exception:
             log.exception("the embedded runner stopped")
 
@@ -55,9 +68,9 @@ class EmbeddedRunner:
     def stop(self, timeout_s: float = 120.0) -> None:
         """Stop after the iteration in progress (the job stays running in the store and
         resumes when a server starts again on the same data directory)."""
-        self.coordinator.stop()
+        self.pool.stop()
         if self._thread is not None:
             self._thread.join(timeout_s)
             if self._thread.is_alive():
                 log.warning("the runner did not stop within %.0f s", timeout_s)
-        self.coordinator.close()
+        self.pool.close()

@@ -35,6 +35,7 @@ class ApiSettings(BaseModel):
     keepalive_s: float = Field(15.0, gt=0.0, description="SSE comment interval")
     runner_threads: int | None = Field(None, ge=1, description="embedded: C threads")
     write_report: bool = Field(True, description="embedded: report.html per finished job")
+    max_running: int = Field(1, ge=1, le=256, description="embedded: jobs run at once")
 
     @field_validator("allowed_hosts", mode="before")
     @classmethod

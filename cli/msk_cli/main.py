@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from msk_cli.export_cmd import add_export_parser
+from msk_cli.study_cmd import add_study_parsers, embedded_pool, serve_pool
 
 
 def _emit(obj: dict[str, Any], as_json: bool) -> None:
@@ -256,7 +257,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         store = SqlJobStore(settings.resolved_database_url,
                             owner=embedded_owner(settings.data_dir))
         runner = EmbeddedRunner(store, settings.runs_dir, threads=settings.runner_threads,
-                                write_report=settings.write_report)
+                                write_report=settings.write_report,
+                                pool=embedded_pool(settings.max_running))
     else:
         from msk_worker.celery_app import create_app as celery_app
         from msk_worker.inspect import CeleryWorkers
@@ -307,7 +309,7 @@ def cmd_coordinator(args: argparse.Namespace) -> int:
             while coord.run_once():
                 pass
         else:
-            coord.serve_forever(args.poll, handle_signals=True)
+            serve_pool(store, args)  # MSK_MAX_RUNNING jobs at once
     except KeyboardInterrupt:
         print("msk: coordinator interrupted; running jobs resume when it starts again",
               file=sys.stderr)
@@ -509,6 +511,7 @@ def build_parser() -> argparse.ArgumentParser:
     bs.add_argument("--threads", type=int, default=None)
     bs.add_argument("--dt", type=float, default=None)
     bs.set_defaults(func=cmd_bench_sim)
+    add_study_parsers(sub, bench)
     return p
 
 

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import threading
 from functools import cache
 from pathlib import Path
 
@@ -116,6 +117,8 @@ def build(force: bool = False) -> Path:
     if out.exists() and not force:
         return out
     lib = _mujoco_library()
+    # a name of this process and thread: threads of one process may build at once
+    tmp = f"{out}.{os.getpid()}.{threading.get_ident()}.tmp"
     cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
     cmd = [
         *cc.split()[:1],
@@ -128,7 +131,7 @@ def build(force: bool = False) -> Path:
         f"-I{_mujoco_dir() / 'include'}",
         *(str(f) for f in sorted(CSRC.glob("*.c"))),
         "-o",
-        str(out) + ".tmp",
+        tmp,
         str(lib),
         f"-Wl,-rpath,{lib.parent}",
         "-lm",
@@ -137,7 +140,7 @@ def build(force: bool = False) -> Path:
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise NativeBuildError(f"compiling msk_core failed:\n{' '.join(cmd)}\n{proc.stderr}")
-    os.replace(str(out) + ".tmp", out)
+    os.replace(tmp, out)
     return out
 
 

@@ -54,6 +54,7 @@ from msk_services.sqlstore import (
     metadata,
     sqlite_url,
 )
+from msk_services.studies import store as _study_tables  # noqa: F401 (they join metadata)
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_test_{os.getpid()}")
@@ -350,7 +351,8 @@ def test_migrations_upgrade_an_empty_database_and_downgrade_to_nothing(sql_url: 
             assert sa.inspect(conn).get_table_names() == []
             command.upgrade(alembic_config(conn), "head")
             assert set(sa.inspect(conn).get_table_names()) == {
-                "alembic_version", "jobs", "iterations", "artifacts"}
+                "alembic_version", "jobs", "iterations", "artifacts", "studies",
+                "study_variants"}
             # the store's tables are what the migrations build
             assert compare_metadata(MigrationContext.configure(conn), metadata) == []
             command.downgrade(alembic_config(conn), "base")

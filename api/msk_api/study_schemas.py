@@ -1,0 +1,66 @@
+"""Response bodies of the study routes (docs/api.md, Studies)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, Field
+
+
+class StudyCreated(BaseModel):
+    id: str
+    jobs: list[str] = Field(description="the variants' job ids, in variant order")
+    base_job_id: str | None = Field(description="warm_start true: the base job, solved first")
+
+
+class VariantOut(BaseModel):
+    position: int
+    job_id: str
+    overrides: dict[str, Any]
+    status: str = Field(description="a job status, 'waiting' (held for the base job) or "
+                                    "'deleted'")
+    name: str | None
+    message: str
+    started_at: float | None
+    finished_at: float | None
+    iterations_done: int
+    max_iterations: int | None
+    jump_height_m: float | None
+    liftoff_time_s: float | None
+    objective: float | None
+    iterations: float | None
+    peak_vgrf_n: float | None
+    onset_HAMS_s: float | None  # noqa: N815 (the metrics' key)
+    onset_GAS_s: float | None  # noqa: N815
+
+
+class StudyOut(BaseModel):
+    id: str
+    name: str
+    status: str = Field(description="queued, running, finished, failed or cancelled")
+    created_at: float
+    cancel_requested: bool
+    parameters: list[str] = Field(description="the dotted paths the variants set")
+    warm_start: bool | str
+    base_job_id: str | None
+    base_status: str | None
+    variants: list[VariantOut]
+
+
+class StudyPage(BaseModel):
+    items: list[StudyOut]
+    total: int
+    limit: int
+    offset: int
+
+
+class StudyComparison(BaseModel):
+    id: str
+    name: str
+    status: str
+    parameters: list[str]
+    measures: list[str]
+    rows: list[dict[str, Any]] = Field(description="one per variant: its parameters' "
+                                                   "values and its measures")
+    series: dict[str, dict[str, list[Any]]] = Field(
+        description="per parameter: x (its values) and each measure, variant by variant")

@@ -1,0 +1,112 @@
+"""What a study looks like to its readers: the variants with their status, progress and
+key measures, the study's status, and the comparison (table and plot series).
+
+Measures: ``jump_height_m``, ``liftoff_time_s`` (the result's once a job has finished,
+the last iteration's while it runs), and once finished ``objective``, ``iterations``
+and the knee-flexor onsets (``onset_<M>_s`` of ``KNEE_FLEXORS``, s from the start).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from typing import Any
+
+from msk_services.jobs import Job, JobStatus, UnknownJobError
+from msk_services.sqlstore import SqlJobStore
+from msk_services.studies.store import WAITING, Study, StudyVariant
+
+KNEE_FLEXORS = ("HAMS", "GAS")  # the knee flexors with an onset in the metrics
+MEASURES = ("jump_height_m", "liftoff_time_s")
+RESULT_FIELDS = ("objective", "iterations", "peak_vgrf_n",
+                 *(f"onset_{m}_s" for m in KNEE_FLEXORS))
+DELETED = "deleted"
+
+
+def _finite(value: Any) -> float | None:
+    ok = isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+    return float(value) if ok else None
+
+
+def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
+                progress: dict[str, Any] | None) -> dict[str, Any]:
+    """The contract's variant entry, plus ``position``, ``name``, ``message``,
+    ``iterations_done``, ``max_iterations`` and the finished job's result fields."""
+    row: dict[str, Any] = {"position": v.position, "job_id": v.job_id,
+                           "overrides": v.overrides, "status": DELETED, "name": None,
+                           "message": "", "started_at": None, "finished_at": None,
+                           "iterations_done": 0, "max_iterations": None,
+                           **dict.fromkeys(MEASURES), **dict.fromkeys(RESULT_FIELDS)}
+    if job is None:
+        return row
+    status = WAITING if v.held and job.status is JobStatus.CANCELLED else job.status.value
+    row.update(status=status, name=job.name, message=job.message,
+               started_at=job.started_at, finished_at=job.finished_at,
+               iterations_done=int((progress or {}).get("iterations_done", 0)))
+    if job.parsed_spec is not None:
+        row["max_iterations"] = job.parsed_spec.optimizer.max_iterations
+    if job.result is not None:
+        for key in (*MEASURES, *RESULT_FIELDS):
+            row[key] = _finite(job.result.get(key))
+    elif progress:
+        its = store.iterations(job.id, int(progress["last_iteration"]) - 1)
+        if its:
+            for key in MEASURES:
+                row[key] = _finite(its[-1].get(key))
+    return row
+
+
+def study_status(rows: list[dict[str, Any]], base: str | None, cancelled: bool) -> str:
+    """``queued`` (nothing started), ``running``, or once every job has ended
+    ``cancelled`` (cancel was asked), ``failed`` (a variant failed) or ``finished``."""
+    states = [r["status"] for r in rows] + ([base] if base else [])
+    active = {JobStatus.QUEUED.value, JobStatus.RUNNING.value, WAITING}
+    if any(s in active for s in states):
+        started = any(s not in (JobStatus.QUEUED.value, WAITING) for s in states)
+        return "running" if started else "queued"
+    if cancelled:
+        return "cancelled"
+    return "failed" if JobStatus.FAILED.value in states else "finished"
+
+
+def _jobs(store: SqlJobStore, ids: list[str]) -> dict[str, Job]:
+    out = {}
+    for job_id in ids:
+        with contextlib.suppress(UnknownJobError):
+            out[job_id] = store.get(job_id)
+    return out
+
+
+def study_view(store: SqlJobStore, study: Study) -> dict[str, Any]:
+    """``{"id", "name", "status", "variants": [...], ...}`` (``GET /studies/{id}``)."""
+    found = _jobs(store, study.job_ids())
+    progress = store.progress(list(found))
+    rows = [variant_row(store, v, found.get(v.job_id), progress.get(v.job_id))
+            for v in study.variants]
+    base = found.get(study.base_job_id) if study.base_job_id else None
+    base_status = base.status.value if base else (DELETED if study.base_job_id else None)
+    return {"id": study.id, "name": study.name,
+            "status": study_status(rows, base_status, study.cancel_requested),
+            "created_at": study.created_at, "cancel_requested": study.cancel_requested,
+            "parameters": study.spec.parameters(),
+            "warm_start": study.spec.warm_start, "base_job_id": study.base_job_id,
+            "base_status": base_status, "variants": rows}
+
+
+def comparison(view: dict[str, Any]) -> dict[str, Any]:
+    """The comparison of a study view: ``rows`` (one per variant: position, job_id,
+    status, each parameter's value, the measures and result fields) and, per parameter,
+    the ``series`` of each measure against it (variants that set it, in variant order;
+    None where a variant has no value yet)."""
+    params: list[str] = view["parameters"]
+    keys = (*MEASURES, *RESULT_FIELDS)
+    rows = [{"position": r["position"], "job_id": r["job_id"], "status": r["status"],
+             **{p: r["overrides"].get(p) for p in params}, **{k: r[k] for k in keys}}
+            for r in view["variants"]]
+    series = {}
+    for p in params:
+        having = [r for r in rows if r[p] is not None]
+        series[p] = {"x": [r[p] for r in having], "job_id": [r["job_id"] for r in having],
+                     **{k: [r[k] for r in having] for k in keys}}
+    return {"id": view["id"], "name": view["name"], "status": view["status"],
+            "parameters": params, "measures": list(keys), "rows": rows, "series": series}

@@ -1,0 +1,200 @@
+"""Studies: the spec (grid, variants, errors naming the variant and field), the store on
+SQLite and PostgreSQL (atomic creation, held variants released warm, cancel, delete),
+and the pool: several jobs at once, each bit-identical to its run alone."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from msk_services.evaluators import LocalEvaluator
+from msk_services.jobs import JobStateError, JobStatus
+from msk_services.pool import CoordinatorPool, PoolSettings, claim_one_stale, slot_owner
+from msk_services.spec import ProblemSpec
+from msk_services.sqlstore import SqlJobStore, sqlite_url
+from msk_services.studies.spec import StudySpec
+from msk_services.studies.store import WAITING, StudyStore
+from msk_services.studies.views import comparison, study_view
+from tests.postgres import Postgres
+
+POSTGRES = Postgres(f"msk_study_test_{os.getpid()}")
+TINY: dict[str, Any] = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15,
+                        "time_limit_s": 0.45, "optimizer": {"max_iterations": 2}}
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _drop_postgres() -> Iterator[None]:
+    yield
+    POSTGRES.drop()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[SqlJobStore]:
+    url = sqlite_url(tmp_path / "s.db") if request.param == "sqlite" else POSTGRES.url(tmp_path)
+    s = SqlJobStore(url, owner="pool-a")
+    yield s
+    s.close()
+
+
+def study(**fields: Any) -> StudySpec:
+    return StudySpec.model_validate({"name": "rise", "base": TINY, **fields})
+
+
+def test_a_grid_is_the_cartesian_product_first_path_slowest() -> None:
+    s = study(grid={"model.tau_rise_s": [0.022, 0.04], "model.strength_scale.SOL": [1.0, 1.2]})
+    variants = s.expand()
+    assert [v.overrides for v in variants] == [
+        {"model.tau_rise_s": 0.022, "model.strength_scale.SOL": 1.0},
+        {"model.tau_rise_s": 0.022, "model.strength_scale.SOL": 1.2},
+        {"model.tau_rise_s": 0.04, "model.strength_scale.SOL": 1.0},
+        {"model.tau_rise_s": 0.04, "model.strength_scale.SOL": 1.2}]
+    assert variants[3].spec.model.tau_rise_s == 0.04
+    assert variants[3].spec.model.strength_scale == {"SOL": 1.2}
+    assert variants[3].spec.nodes == 2 and variants[3].spec.name.startswith("rise [3]")
+    assert s.parameters() == ["model.tau_rise_s", "model.strength_scale.SOL"]
+    # a study survives its JSON, as it does in the database
+    assert StudySpec.model_validate_json(s.model_dump_json()) == s
+
+
+@pytest.mark.parametrize(("fields", "message"), [
+    ({"variants": [{"nodes": 3}, {"model.tau_rise_s": 2.0}]},
+     r"variant 1 \(model.tau_rise_s=2.0\): model.tau_rise_s: Input should be less"),
+    ({"variants": [{"model.tau_rse_s": 0.03}]}, r"variant 0 .*unknown field 'tau_rse_s'"),
+    ({"variants": [{"nodes": "8"}]}, r"variant 0 \(nodes=\"8\"\): nodes: Input should be"),
+    ({"variants": [{"model.strength_scale.XYZ": 1.0}]}, r"variant 0 .*unknown muscle"),
+    ({"grid": {"nodes": [2]}, "variants": [{}]}, "either grid or variants"),
+    ({}, "either grid or variants"),
+    ({"grid": {"nodes": list(range(2, 20)), "model.tau_rise_s": [0.02 + i / 1000
+                                                                  for i in range(20)]}},
+     "at most 256"),
+])
+def test_a_bad_variant_is_refused_naming_the_variant_and_field(fields: dict[str, Any],
+                                                               message: str) -> None:
+    with pytest.raises(ValidationError, match=message):
+        study(**fields)
+
+
+def test_a_study_is_stored_with_its_jobs_in_variant_order(store: SqlJobStore) -> None:
+    studies = StudyStore(store)
+    made = studies.create(study(variants=[{"model.tau_rise_s": t} for t in (0.03, 0.022)]))
+    ids = [v.job_id for v in made.variants]
+    assert [store.get(i).status for i in ids] == [JobStatus.QUEUED] * 2
+    assert [store.get(i).problem_spec().model.tau_rise_s for i in ids] == [0.03, 0.022]
+    assert store.claim_next() is not None and store.claim_next().id == ids[1]  # type: ignore[union-attr]
+    assert studies.study_of(ids[0]) == made.id and studies.study_of("nope") is None
+    assert [s.id for s in studies.list()] == [made.id] and studies.count() == 1
+    view = study_view(store, studies.get(made.id))
+    assert view["status"] == "running"
+    assert [v["status"] for v in view["variants"]] == ["running", "running"]
+    with pytest.raises(JobStateError, match="cancel it first"):
+        studies.delete(made.id)
+    studies.cancel(made.id)
+    assert store.get(ids[0]).cancel_requested
+    for i in ids:
+        store.finish(i, JobStatus.CANCELLED, "cancelled")
+    assert study_view(store, studies.get(made.id))["status"] == "cancelled"
+    studies.delete(made.id)
+    assert store.count() == 0 and studies.count() == 0
+
+
+def test_warm_variants_wait_for_the_base_job_and_start_from_its_iterate(
+        store: SqlJobStore) -> None:
+    studies = StudyStore(store)
+    made = studies.create(study(variants=[{"model.tau_rise_s": 0.03}, {"nodes": 3}],
+                                warm_start=True))
+    assert made.base_job_id is not None
+    held = [v.job_id for v in made.variants]
+    assert [store.get(i).status for i in held] == [JobStatus.CANCELLED] * 2
+    view = study_view(store, studies.get(made.id))
+    assert [v["status"] for v in view["variants"]] == [WAITING, WAITING]
+    assert view["status"] == "queued"
+    base = store.claim_next()
+    assert base is not None and base.id == made.base_job_id
+    assert store.claim_next() is None  # held variants are not claimed
+    assert studies.release_ready() == 0  # the base job still runs
+    x = np.linspace(0.1, 0.9, 54)
+    store.record_iteration(base.id, {"iteration": 1}, iterate=x)
+    store.finish(base.id, JobStatus.ITERATION_LIMIT, "done", {"jump_height_m": 0.3})
+    assert studies.release_ready() == 2 and studies.release_ready() == 0
+    first, second = (store.get(i).problem_spec() for i in held)
+    assert store.get(held[0]).status is JobStatus.QUEUED
+    assert first.initial_guess.kind == "values"
+    assert np.array_equal(np.asarray(first.initial_guess.values).ravel(), x)  # bit for bit
+    assert np.asarray(second.initial_guess.values).shape == (3, 27)  # resampled to 3 nodes
+    assert np.array_equal(np.asarray(second.initial_guess.values)[0], x[:27])
+    # a named job's iterate, at once
+    named = studies.create(study(variants=[{"model.tau_fall_s": 0.25}],
+                                 warm_start=base.id))
+    spec = store.get(named.variants[0].job_id).problem_spec()
+    assert np.array_equal(np.asarray(spec.initial_guess.values).ravel(), x)
+
+
+def test_a_stale_job_is_taken_over_one_at_a_time(store: SqlJobStore) -> None:
+    other = SqlJobStore(store.url, owner="pool-b")
+    try:
+        a, b = store.submit(ProblemSpec(**TINY)), store.submit(ProblemSpec(**TINY))
+        assert other.claim_next() is not None and other.claim_next() is not None
+        assert claim_one_stale(store, lease_s=60.0) is None  # their leases hold
+        taken = claim_one_stale(store, lease_s=0.0)
+        assert taken is not None and taken.id == a and taken.owner == "pool-a"
+        assert store.owner_of(b) == "pool-b"
+    finally:
+        other.close()
+
+
+def _iterates(store: SqlJobStore, job_id: str) -> list[bytes]:
+    out = []
+    for r in store.iterations(job_id):
+        x = store.iterate(job_id, int(r["iteration"]))
+        assert x is not None
+        out.append(x.tobytes())
+    return out
+
+
+def _run_pool(store: SqlJobStore, runs: Path, slots: int, threads: int,
+              until: Any) -> None:
+    pool = CoordinatorPool(
+        lambda k: store if k == 0 else SqlJobStore(store.url, owner=slot_owner(store.owner, k)),
+        lambda k: LocalEvaluator(threads), runs, PoolSettings(max_running=slots),
+        write_report=False, before_claim=StudyStore(store).release_ready)
+    try:
+        pool.serve_forever(0.05, until=until)
+    finally:
+        pool.close()
+
+
+@pytest.mark.slow
+def test_variants_run_at_once_are_bit_identical_to_each_run_alone(tmp_path: Path) -> None:
+    store = SqlJobStore(sqlite_url(tmp_path / "s.db"), owner="pool")
+    studies = StudyStore(store)
+    spec = study(variants=[{"model.tau_rise_s": t} for t in (0.022, 0.04, 0.06)])
+    together = studies.create(spec)
+
+    def done() -> bool:
+        return store.count(JobStatus.QUEUED) + store.count(JobStatus.RUNNING) == 0
+
+    _run_pool(store, tmp_path / "r1", 3, 1, done)
+    jobs = [store.get(v.job_id) for v in together.variants]
+    # the three ran at once: each started before any finished
+    assert max(j.started_at or 0 for j in jobs) < min(j.finished_at or 0 for j in jobs)
+    alone = {}
+    for v in reversed(spec.expand()):  # another order, one at a time, on 2 threads
+        job_id = store.submit(v.spec)
+        _run_pool(store, tmp_path / "r2", 1, 2, done)
+        alone[v.index] = job_id
+    for v in together.variants:
+        assert store.get(v.job_id).status is JobStatus.ITERATION_LIMIT
+        assert _iterates(store, v.job_id) == _iterates(store, alone[v.position])
+        assert len(_iterates(store, v.job_id)) == 2
+    view = study_view(store, studies.get(together.id))
+    assert view["status"] == "finished"
+    table = comparison(view)
+    assert table["series"]["model.tau_rise_s"]["x"] == [0.022, 0.04, 0.06]
+    assert all(h is not None for h in table["series"]["model.tau_rise_s"]["jump_height_m"])
+    store.close()
