@@ -49,7 +49,8 @@ def pool_evaluator(broker: str | None, workers: int | None, max_running: int
 
     settings = WorkerSettings.from_env(broker_url=broker)
     settings.check_broker()
-    return CeleryEvaluator.connect(settings, workers=workers, late_factor=3.0 * max_running)
+    return CeleryEvaluator.connect(settings, workers=workers, late_factor=3.0 * max_running,
+                                   first_late_s=120.0 * max_running)
 
 
 def make_pool(store: SqlJobStore, evaluator_for: Callable[[int], Evaluator], runs: Path,

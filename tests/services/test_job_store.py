@@ -416,7 +416,8 @@ def extreme_specs() -> dict[str, ProblemSpec]:
     return out
 
 
-ROUND_TRIP = {**{f"example-{p.stem}": load_spec(p) for p in sorted(EXAMPLES.glob("*.json"))},
+ROUND_TRIP = {**{f"example-{p.stem}": load_spec(p) for p in sorted(EXAMPLES.glob("*.json"))
+                 if not p.name.startswith("study-")},  # study-*.json: studies
               **examples(), **extreme_specs()}
 
 

@@ -1,5 +1,6 @@
 // msk-opt dashboard: hash router, health and token, page lifetimes.
-// Routes: #/ (jobs), #/new[?from=ID], #/jobs/ID[/progress|/results|/replay][?vs=ID2]
+// Routes: #/ (jobs), #/new[?from=ID], #/jobs/ID[/progress|/results|/replay][?vs=ID2],
+// #/studies[/ID]
 
 import { api, getToken, setToken } from "./api.js";
 import { clear, h } from "./util.js";
@@ -63,6 +64,8 @@ async function route() {
       const m = await import("./job.js");
       current.jobId = parts[1];
       current.page = await m.renderJob(view, scope, parts[1], parts[2] || "", query);
+    } else if (parts[0] === "studies") {
+      await (await import("./study.js")).renderStudies(view, scope, parts[1]);
     } else {
       view.append(h("div", { class: "panel empty" }, "No such page. ", h("a", { href: "#/" }, "Jobs")));
     }
@@ -76,7 +79,7 @@ async function route() {
 }
 
 function setNav(parts) {
-  const key = parts[0] === "new" ? "new" : "jobs";
+  const key = parts[0] === "new" ? "new" : parts[0] === "studies" ? "studies" : "jobs";
   for (const a of document.querySelectorAll(".topnav a")) {
     a.classList.toggle("active", a.dataset.nav === key);
   }

@@ -1,0 +1,129 @@
+"""``msk study SPEC.json --out DIR``: solve a study's variants side by side on this
+machine (or on Celery workers with ``--broker``) and compare them.
+
+DIR holds ``study.db`` (the study and its jobs; running the command again on the same
+DIR resumes it), one folder per variant (``NN-<overrides>``, and ``base`` for a warm
+start's base job: the solve's state, result.json, exports and report), and the
+comparison: ``comparison.csv`` (one row per variant) and ``comparison.png`` (each
+measure against each parameter).
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+from msk_services.studies.spec import StudySpec
+
+
+def load_study(path: Path) -> StudySpec:
+    """Read and validate a study file; errors name the variant and the field."""
+    from pydantic import ValidationError
+
+    from msk_services.spec import SpecError
+
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SpecError(f"{path}: {exc.strerror}") from exc
+    try:
+        return StudySpec.model_validate_json(text)
+    except ValidationError as exc:
+        lines = [f"{'.'.join(str(p) for p in e['loc']) or '(study)'}: {e['msg']}"
+                 for e in exc.errors()]
+        raise SpecError(f"{path}: invalid study\n  " + "\n  ".join(lines)) from exc
+
+
+def folder_name(position: int, overrides: dict[str, Any]) -> str:
+    """``NN-path=value_...`` with only file-name-safe characters."""
+    label = "_".join(f"{p}={v}" for p, v in overrides.items())
+    return f"{position:02d}-" + re.sub(r"[^A-Za-z0-9._=-]+", "-", label)[:80]
+
+
+def write_comparison(out: Path, table: dict[str, Any]) -> None:
+    """comparison.csv and comparison.png of a study's comparison table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = table["rows"]
+    with open(out / "comparison.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["position"])
+        writer.writeheader()
+        writer.writerows(rows)
+    measures = ["jump_height_m", "liftoff_time_s"]
+    params = table["parameters"] or ["position"]
+    fig, axes = plt.subplots(len(measures), len(params), squeeze=False,
+                             figsize=(4.5 * len(params), 3.2 * len(measures)))
+    for j, p in enumerate(params):
+        s = table["series"].get(p) or {"x": [r["position"] for r in rows],
+                                       **{m: [r[m] for r in rows] for m in measures}}
+        numeric = all(isinstance(x, int | float) for x in s["x"])
+        for i, m in enumerate(measures):
+            ax = axes[i][j]
+            xs = s["x"] if numeric else list(range(len(s["x"])))
+            pts = [(x, y) for x, y in zip(xs, s[m], strict=True) if y is not None]
+            ax.plot([x for x, _ in pts], [y for _, y in pts], "o-")
+            if m == "liftoff_time_s":
+                ax.axhline(0.30, color="grey", ls="--", lw=1, label="subjects (0.30 s)")
+                ax.legend(fontsize=8)
+            if not numeric:
+                ax.set_xticks(xs, [str(x) for x in s["x"]], rotation=30, fontsize=7)
+            ax.set_xlabel(p)
+            ax.set_ylabel(m)
+    fig.suptitle(table["name"])
+    fig.tight_layout()
+    fig.savefig(out / "comparison.png", dpi=120)
+    plt.close(fig)
+
+
+def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | None,
+              max_running: int | None, quiet: bool) -> int:
+    """Solve the study in ``out`` (resuming one started there), write the comparison;
+    0 when every variant ended without failing."""
+    import dataclasses
+
+    from msk_cli.study_cmd import make_pool, pool_evaluator, pool_settings
+    from msk_services.sqlstore import SqlJobStore, sqlite_url
+    from msk_services.studies.store import StudyStore
+    from msk_services.studies.views import comparison, study_view
+
+    spec = load_study(spec_path)
+    if not quiet:
+        logging.basicConfig(level="INFO", format="%(asctime)s %(message)s", stream=sys.stderr)
+    out.mkdir(parents=True, exist_ok=True)
+    store = SqlJobStore(sqlite_url(out / "study.db"), owner=f"cli@{out.resolve()}")
+    studies = StudyStore(store)
+    study = next((s for s in studies.list(limit=1000) if s.spec == spec), None) \
+        or studies.create(spec)
+    dirs = {v.job_id: out / folder_name(v.position, v.overrides) for v in study.variants}
+    if study.base_job_id:
+        dirs[study.base_job_id] = out / "base"
+    settings = pool_settings()
+    running = max_running or (settings.max_running if settings.max_running > 1
+                              else (4 if broker else 1))
+    settings = dataclasses.replace(settings, max_running=running)
+    pool = make_pool(store, lambda k: pool_evaluator(broker, workers, running),
+                     out / "runs", settings, run_dir_of=lambda j: dirs.get(j, out / "runs" / j))
+    try:
+        pool.serve_forever(0.2, handle_signals=True, until=lambda: study_view(
+            store, studies.get(study.id))["status"] not in ("queued", "running"))
+    finally:
+        pool.close()
+    view = study_view(store, studies.get(study.id))
+    write_comparison(out, comparison(view))
+    for v in view["variants"]:
+        print(f"{v['position']:3d} {v['status']:16s} jump {_cm(v['jump_height_m'])} "
+              f"lift-off {v['liftoff_time_s']} s  {v['overrides']}")
+    print(f"msk: study {view['status']}; {out / 'comparison.csv'}, "
+          f"{out / 'comparison.png'}", file=sys.stderr)
+    return 0 if view["status"] == "finished" else 4
+
+
+def _cm(height: float | None) -> str:
+    return "   -   " if height is None else f"{100 * height:5.1f} cm"

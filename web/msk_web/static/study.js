@@ -1,0 +1,138 @@
+// Studies: #/studies (the list) and #/studies/ID (one study): the variants table, each measure
+// against each parameter, and every finished variant overlaid on the paper's figures.
+
+import { api, errorText } from "./api.js";
+import { badge, clear, h, num, toast, when } from "./util.js";
+import { measurePlot, overlayPlot, variantColor } from "./study_plot.js";
+
+const ACTIVE = new Set(["queued", "running"]);
+const ENDED = new Set(["converged", "stalled", "iteration_limit"]);
+// the overlaid figures: Figure 10 (vertical ground force), Figure 11 (centre of mass), and the
+// knee flexors' and vastus' excitations of Figure 9
+const FIGURES = [
+  ["grf-vertical", "Figure 10 · vertical ground force", "N", (t) => t.series.grf.vertical_n],
+  ["com-height", "Figure 11 · centre-of-mass height", "m", (t) => t.series.com.height_m],
+  ["com-vel", "Figure 11 · centre-of-mass velocity", "m/s", (t) => t.series.com.velocity_m_s],
+  ...["HAMS", "GAS", "VAS"].map((m) => [`fig9-${m}`, `Figure 9 · ${m} excitation`, "0–1",
+    (t) => (t.series.excitation || {})[m]]),
+];
+
+export async function renderStudies(view, scope, id) {
+  if (id) return renderStudy(view, scope, id);
+  const page = await api("/studies?limit=100", { signal: scope.signal });
+  const rows = page.items.map((s) => h("tr", {},
+    h("td", {}, h("a", { href: `#/studies/${s.id}` }, s.name)),
+    h("td", {}, badge(s.status)),
+    h("td", { class: "num" }, String(s.variants.length)),
+    h("td", {}, s.parameters.join(", ")),
+    h("td", {}, when(s.created_at))));
+  view.append(h("div", { class: "panel" }, h("h2", {}, "Studies"),
+    rows.length ? h("table", { class: "table", id: "studies-table" },
+      h("thead", {}, h("tr", {}, ...["name", "status", "variants", "varies", "created"]
+        .map((c) => h("th", {}, c)))), h("tbody", {}, rows))
+      : h("p", { class: "muted" }, "No study yet: POST /studies, or msk study SPEC.json.")));
+}
+
+function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, dec); }
+
+function variantsTable(study) {
+  const params = study.parameters;
+  const head = ["#", ...params, "status", "iterations", "jump (cm)", "lift-off (s)", "job"];
+  const body = study.variants.map((v) => h("tr", { "data-job": v.job_id },
+    h("td", { class: "num" }, h("span", { class: "swatch",
+      style: { borderColor: variantColor(v.position) } }), String(v.position)),
+    ...params.map((p) => h("td", { class: "num" }, JSON.stringify(v.overrides[p] ?? null))),
+    h("td", {}, badge(v.status)),
+    h("td", { class: "num" }, `${v.iterations_done}/${v.max_iterations ?? "?"}`),
+    h("td", { class: "num" }, v.jump_height_m === null ? "–" : num(100 * v.jump_height_m, 1)),
+    h("td", { class: "num" }, cell(v.liftoff_time_s, 3)),
+    h("td", {}, h("a", { href: `#/jobs/${v.job_id}` }, v.job_id))));
+  return h("table", { class: "table", id: "variants-table" },
+    h("thead", {}, h("tr", {}, ...head.map((c) => h("th", {}, c)))), h("tbody", {}, body));
+}
+
+async function measures(parent, scope, study, plots) {
+  const table = await api(`/studies/${study.id}/compare`, { signal: scope.signal });
+  for (const p of table.parameters) {
+    const s = table.series[p];
+    if (!s.x.every((x) => typeof x === "number")) continue;
+    plots.push(await measurePlot(parent, { id: `measure-jump-${p}`, title: `Jump height against ${p}`,
+      param: p, measure: "jump height (m)", xs: s.x, ys: s.jump_height_m, unit: "m" }));
+    plots.push(await measurePlot(parent, { id: `measure-liftoff-${p}`,
+      title: `Lift-off time against ${p}`, param: p, measure: "lift-off (s)", xs: s.x,
+      ys: s.liftoff_time_s, unit: "s", hline: { y: 0.30, label: "subjects 0.30 s" } }));
+  }
+}
+
+async function overlays(parent, scope, study, plots) {
+  const done = study.variants.filter((v) => ENDED.has(v.status));
+  if (!done.length) {
+    parent.append(h("p", { class: "muted" }, "The overlays appear as variants finish."));
+    return;
+  }
+  const trajs = await Promise.all(done.map((v) => api(`/jobs/${v.job_id}/trajectory?fps=100`,
+    { signal: scope.signal }).catch(() => null)));
+  for (const [id, title, unit, pick] of FIGURES) {
+    const traces = done.map((v, i) => trajs[i] && pick(trajs[i]) ? { index: v.position,
+      label: `${v.position}: ${Object.entries(v.overrides).map(([k, x]) => `${k}=${x}`).join(", ")}`,
+      time: trajs[i].time, values: pick(trajs[i]) } : null).filter(Boolean);
+    if (traces.length) plots.push(await overlayPlot(parent, { id, title, yLabel: unit, traces }));
+  }
+}
+
+async function renderStudy(view, scope, id) {
+  let study = await api(`/studies/${id}`, { signal: scope.signal });
+  const plots = [];
+  scope.onDispose(() => plots.splice(0).forEach((p) => p.destroy()));
+  const header = h("div", { class: "panel" });
+  const tablePanel = h("div", { class: "panel" });
+  const measurePanel = h("div", { class: "grid2", id: "study-measures" });
+  const overlayPanel = h("div", { class: "grid3", id: "study-overlays" });
+  view.append(header, tablePanel,
+    h("div", { class: "panel" }, h("h2", {}, "Measures against the parameter"), measurePanel),
+    h("div", { class: "panel" }, h("h2", {}, "Every variant on the paper's figures"), overlayPanel));
+
+  const act = (path, method, after) => async () => {
+    try { await api(path, { method }); after(); } catch (err) { toast(errorText(err)); }
+  };
+  function drawHeader() {
+    clear(header).append(h("h2", {}, study.name, " ", badge(study.status)),
+      h("p", { class: "muted" }, `${study.variants.length} variants of ${study.parameters.join(", ")}`
+        + (study.base_job_id ? ` · warm start from base job ${study.base_job_id} (${study.base_status})` : "")),
+      h("div", { class: "actions" },
+        ACTIVE.has(study.status) ? h("button", { id: "study-cancel",
+          onclick: act(`/studies/${id}/cancel`, "POST", refresh) }, "Cancel study") : null,
+        !ACTIVE.has(study.status) ? h("button", { id: "study-delete", class: "danger",
+          onclick: () => confirm("Delete this study and all its jobs?")
+            && act(`/studies/${id}`, "DELETE", () => { location.hash = "#/studies"; })() },
+        "Delete study") : null));
+    clear(tablePanel).append(h("h2", {}, "Variants"), variantsTable(study));
+  }
+  async function drawPlots() {
+    plots.splice(0).forEach((p) => p.destroy());
+    clear(measurePanel);
+    clear(overlayPanel);
+    await measures(measurePanel, scope, study, plots);
+    await overlays(overlayPanel, scope, study, plots);
+  }
+  async function refresh() {
+    study = await api(`/studies/${id}`, { signal: scope.signal });
+    if (!scope.alive) return;
+    drawHeader();
+    await drawPlots();
+  }
+  drawHeader();
+  await drawPlots();
+  if (ACTIVE.has(study.status)) {
+    const es = new EventSource(`/studies/${id}/events`);
+    scope.onDispose(() => es.close());
+    let busy = false;
+    const onStatus = async () => {
+      if (busy || !scope.alive) return;
+      busy = true;
+      try { await refresh(); } finally { busy = false; }
+    };
+    es.addEventListener("status", onStatus);
+    es.addEventListener("end", () => { es.close(); onStatus(); });
+  }
+}
