@@ -93,13 +93,12 @@ def studies_router(store: SqlJobStore, settings: ApiSettings,
     def get_study(study_id: str) -> StudyOut:
         return StudyOut(**view(study_id))
 
-    @router.get("/studies/{study_id}/compare", response_model=StudyComparison,
-                responses={404: {}})
+    @router.get("/studies/{study_id}/compare", response_model=StudyComparison, responses={404: {}})
     def compare(study_id: str) -> StudyComparison:
         return StudyComparison(**comparison(view(study_id)))
 
     @router.post("/studies/{study_id}/cancel", response_model=StudyOut, dependencies=[auth],
-                 responses={401: {}, 403: {}, 404: {}})
+                 responses={401: {}, 403: {}, 404: {}})  # held variants stay held for good
     def cancel(study_id: str) -> StudyOut:
         studies.cancel(study_id)
         return StudyOut(**view(study_id))

@@ -121,7 +121,7 @@ def bench_study(spec: ProblemSpec, settings: WorkerSettings, *, workers: int, jo
             guess = problem_for(spec).initial_guess()
             warm.evaluate(spec, Batch(guess[None, :].repeat(workers, axis=0)))  # models built
             alone, solo_evs, _ = _run(spec, own, workers, 1, Path(tmp) / "alone")
-            rows, evs, t0 = _run(spec, own, workers, jobs, Path(tmp) / "many")
+            rows, evs, _ = _run(spec, own, workers, jobs, Path(tmp) / "many")
     finally:
         purge_namespace(own)
         app.close()

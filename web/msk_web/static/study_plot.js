@@ -61,7 +61,12 @@ export async function chart(parent, opts) {
     grid: { stroke: "#eceff3", width: 1 } });
   const u = new uPlot({
     width: width(), height,
-    scales: { x: { time: false } },
+    scales: { x: { time: false }, ...(opts.hlines ? { y: { range: (u, lo, hi) => {
+      // the reference lines stay in view, with a margin
+      const ys = [lo, hi, ...opts.hlines.map((l) => l.y)].filter(Number.isFinite);
+      const a = Math.min(...ys), b = Math.max(...ys), pad = 0.08 * (b - a || Math.abs(b) || 1);
+      return [a - pad, b + pad];
+    } } } : {}) },
     axes: [axis(opts.xLabel), axis(opts.yLabel)],
     series: [{ label: opts.xLabel || "x" }, ...opts.series.map((s) => ({
       label: s.label, stroke: s.color, width: s.width || 1.8, dash: s.dash, spanGaps: true,

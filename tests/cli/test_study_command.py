@@ -1,0 +1,66 @@
+"""``msk study``: a warm-started 2-variant study solved from the command line writes one
+folder per variant (and the base job's), comparison.csv and comparison.png; run again on
+the same directory it finds the study done; a bad variant is a one-line error naming
+the variant and the field. The shipped rise-time study validates."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+
+from msk_cli.main import main
+from msk_cli.study_run import load_study
+from msk_services.spec import load_spec
+from msk_services.sqlstore import SqlJobStore, sqlite_url
+from msk_services.studies.store import StudyStore
+
+ROOT = Path(__file__).resolve().parents[2]
+TINY = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15, "time_limit_s": 0.45,
+        "optimizer": {"max_iterations": 1}}
+
+
+def test_the_rise_time_example_is_the_papers_problem_at_four_rise_times() -> None:
+    study = load_study(ROOT / "examples" / "study-activation-rise.json")
+    assert study.base == load_spec(ROOT / "examples" / "paper-squat-jump.json")
+    assert [v.spec.model.tau_rise_s for v in study.expand()] == [0.022, 0.030, 0.040, 0.050]
+    assert study.warm_start is True
+
+
+def test_a_bad_variant_is_one_line_naming_it(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"name": "x", "base": TINY,
+                                "variants": [{"nodes": 3}, {"model.tau_fall_s": -1}]}))
+    assert main(["study", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "variant 1 (model.tau_fall_s=-1): model.tau_fall_s" in err
+
+
+@pytest.mark.slow
+def test_a_study_from_the_command_line(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"name": "cli-rise", "base": TINY, "warm_start": True,
+                                "grid": {"model.tau_rise_s": [0.022, 0.05]}}))
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1",
+                 "--max-running", "2", "--quiet"]) == 0
+    folders = sorted(p.name for p in out.iterdir() if p.is_dir() and p.name != "runs")
+    assert folders == ["00-model.tau_rise_s=0.022", "01-model.tau_rise_s=0.05", "base"]
+    for name in folders:
+        assert json.loads((out / name / "result.json").read_text())["iterations"] == 1
+    with open(out / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [float(r["model.tau_rise_s"]) for r in rows] == [0.022, 0.05]
+    assert all(0.0 < float(r["jump_height_m"]) < 1.0 for r in rows)
+    assert (out / "comparison.png").stat().st_size > 10_000
+    # warm: each variant started from the base job's solution
+    spec = json.loads((out / folders[1] / "spec.json").read_text())
+    assert spec["initial_guess"]["kind"] == "values"
+    assert main(["study", str(path), "--out", str(out), "--quiet"]) == 0  # done already
+    store = SqlJobStore(sqlite_url(out / "study.db"))
+    assert StudyStore(store).count() == 1 and store.count() == 3  # nothing solved again
+    store.close()
