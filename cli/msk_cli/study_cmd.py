@@ -39,7 +39,7 @@ def embedded_pool(max_running: int) -> PoolSettings:
 def pool_evaluator(broker: str | None, workers: int | None, max_running: int
                    ) -> Evaluator:
     """One slot's evaluator: this machine's threads, or Celery workers on ``broker``
-    whose messages may wait behind those of ``max_running`` jobs (lateness scaled)."""
+    whose messages may wait behind those of ``max_running`` jobs (``shared_by``)."""
     if not broker:
         from msk_services.evaluators import LocalEvaluator
 
@@ -49,8 +49,7 @@ def pool_evaluator(broker: str | None, workers: int | None, max_running: int
 
     settings = WorkerSettings.from_env(broker_url=broker)
     settings.check_broker()
-    return CeleryEvaluator.connect(settings, workers=workers, late_factor=3.0 * max_running,
-                                   first_late_s=120.0 * max_running)
+    return CeleryEvaluator.connect(settings, workers=workers, shared_by=max_running)
 
 
 def make_pool(store: SqlJobStore, evaluator_for: Callable[[int], Evaluator], runs: Path,

@@ -156,3 +156,17 @@ def test_a_tls_broker_checks_certificates_unless_told_otherwise() -> None:
     assert not create_app(WorkerSettings()).conf.get("broker_use_ssl")
     with pytest.raises(SettingsError, match="ssl_cert_reqs"):
         WorkerSettings(broker_url="rediss://h:6380/0?ssl_cert_reqs=maybe")
+
+
+def test_a_message_on_a_shared_queue_is_not_late_for_waiting_behind_other_jobs() -> None:
+    from msk_worker.evaluator import _Message
+
+    def lateness(shared_by: int) -> float:
+        ev = CeleryEvaluator(create_app(WorkerSettings()), workers=2, shared_by=shared_by)
+        ev._sim_s, ev._largest = 0.1, 216  # a quick job's gradient: 216 simulations
+        return ev._lateness(_Message(np.arange(1), {}))
+
+    alone, shared = lateness(1), lateness(4)
+    assert alone == 10.0  # min_late_s: a nominal simulation alone on the queue
+    # behind three other jobs' 216-simulation batches on 2 workers: 3 * 10.8 s, times 3
+    assert shared == pytest.approx(3.0 * (0.1 + 3 * 216 * 0.1 / 2))

@@ -69,8 +69,7 @@ def _run(spec: ProblemSpec, own: WorkerSettings, workers: int, jobs: int, root: 
 
     def evaluator_for(k: int) -> TimedEvaluator:
         ev = TimedEvaluator(CeleryEvaluator(create_app(own), workers=workers,
-                                            late_factor=3.0 * jobs,
-                                            first_late_s=120.0 * jobs))
+                                            shared_by=jobs))
         ev.inner._owns_app = True
         evaluators.append(ev)
         return ev

@@ -82,14 +82,17 @@ class CeleryEvaluator:
     pending when it comes back is sent again: a restarted Redis may have lost it);
     results are polled every ``poll_s`` at first, every 50 ms at most; no message
     holds more than ``max_message_sims`` simulations (the workers' budget,
-    ``MSK_MAX_SIMULATIONS_PER_MESSAGE``).
+    ``MSK_MAX_SIMULATIONS_PER_MESSAGE``). ``shared_by``: how many jobs send batches to
+    the queue at once (a coordinator pool's slots); a message may wait behind a batch of
+    each of the others (sized as this job's largest), and is not late for that.
     """
 
     def __init__(self, app: Celery, *, queue: str | None = None, workers: int | None = None,
                  message_s: float = 2.0, messages_per_worker: int = 2, late_factor: float = 3.0,
                  min_late_s: float = 10.0, first_late_s: float = 120.0, max_attempts: int = 4,
                  timeout_s: float = 3600.0, outage_s: float = 300.0,
-                 poll_s: float = 0.005, max_message_sims: int = 4096) -> None:
+                 poll_s: float = 0.005, max_message_sims: int = 4096,
+                 shared_by: int = 1) -> None:
         if message_s <= 0 or late_factor <= 1 or max_attempts < 1 or poll_s <= 0:
             raise ValueError("message_s and poll_s must be > 0, late_factor > 1, "
                              "max_attempts >= 1")
@@ -108,6 +111,8 @@ class CeleryEvaluator:
         self.outage_s = outage_s
         self.poll_s = poll_s
         self.max_message_sims = max(1, max_message_sims)
+        self.shared_by = max(1, shared_by)
+        self._largest = 0  # the largest batch seen: what another job may have queued
         self.stats = DispatchStats()
         self._sim_s: float | None = None  # thread-seconds per simulation, running mean
         self._threads = 1  # threads per worker process, as reported
@@ -147,9 +152,11 @@ class CeleryEvaluator:
         """Seconds after sending at which ``msg`` counts as lost: ``late_factor``
         times the time of the rounds of messages it waits for and runs in."""
         if self._sim_s is None:
-            return self.first_late_s
+            return self.first_late_s * self.shared_by
         expected = msg.rounds * len(msg.rows) * self._sim_s / self._threads
-        return max(self.min_late_s, self.late_factor * expected) + self._load_s
+        others = ((self.shared_by - 1) * self._largest * self._sim_s
+                  / (self._threads * self.workers))
+        return max(self.min_late_s, self.late_factor * (expected + others)) + self._load_s
 
     def _learn(self, reply: dict[str, Any], nsim: int) -> None:
         threads = int(reply.get("threads", 1))
@@ -189,6 +196,7 @@ class CeleryEvaluator:
         if nsim == 0:
             return []
         t0 = time.monotonic()
+        self._largest = max(self._largest, nsim)
         spec_json = self._json(spec)
         # one process takes one message at a time: message i runs in round i // workers
         msgs = [_Message(rows, encode_batch(batch, rows), rounds=i // self.workers + 1)
