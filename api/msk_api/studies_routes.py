@@ -25,7 +25,7 @@ from msk_api.events import sse
 from msk_api.settings import ApiSettings
 from msk_api.study_schemas import StudyComparison, StudyCreated, StudyOut, StudyPage
 from msk_model.io import finite_or_none
-from msk_services.jobs import JobStatus, UnknownJobError
+from msk_services.jobs import JobError, JobStatus, UnknownJobError
 from msk_services.sqlstore import SqlJobStore
 from msk_services.studies.spec import StudySpec
 from msk_services.studies.store import StudyStore
@@ -61,6 +61,20 @@ def _admit(spec: StudySpec, store: SqlJobStore, settings: ApiSettings
     return None
 
 
+def _create(studies: StudyStore, spec: StudySpec) -> StudyCreated | JSONResponse:
+    """The stored study's ids, or a 422 naming ``warm_start`` for a job without an
+    iterate."""
+    try:
+        study = studies.create(spec)
+        return StudyCreated(id=study.id, jobs=[v.job_id for v in study.variants],
+                            base_job_id=study.base_job_id)
+    except JobError as exc:  # the warm-start job is unknown or has no iterate
+        if not isinstance(spec.warm_start, str):
+            raise
+        return JSONResponse({"detail": [{"loc": ["body", "warm_start"], "msg": str(exc),
+                                         "type": "value_error"}]}, status_code=422)
+
+
 def studies_router(store: SqlJobStore, settings: ApiSettings,
                    run_root: Path | None = None) -> APIRouter:
     """The study routes over ``store`` (``run_root``: embedded mode's run directories,
@@ -75,12 +89,7 @@ def studies_router(store: SqlJobStore, settings: ApiSettings,
     @router.post("/studies", status_code=201, response_model=StudyCreated,
                  dependencies=[auth], responses={401: {}, 403: {}, 413: {}, 429: {}})
     def create(spec: StudySpec) -> JSONResponse | StudyCreated:
-        refused = _admit(spec, store, settings)
-        if refused is not None:
-            return refused
-        study = studies.create(spec)
-        return StudyCreated(id=study.id, jobs=[v.job_id for v in study.variants],
-                            base_job_id=study.base_job_id)
+        return _admit(spec, store, settings) or _create(studies, spec)
 
     @router.get("/studies", response_model=StudyPage)
     def list_studies(limit: Annotated[int, Query(ge=1, le=200)] = 20,

@@ -127,3 +127,38 @@ def test_a_warm_study_waits_for_its_base_job_and_cancels_whole(study_server: Ser
         assert {v["status"] for v in end.data["variants"]} == {"cancelled"}
         assert c.post("/studies/nosuch/cancel").status_code == 404
         assert c.delete(f"/studies/{running['id']}").status_code == 204
+
+
+def test_the_study_routes_in_process(tmp_path: Any) -> None:
+    """Without a runner (jobs stay queued): creation, errors, cancel, delete, events."""
+    from fastapi.testclient import TestClient
+
+    from msk_api.app import create_app
+    from msk_api.settings import ApiSettings
+    from msk_services.sqlstore import SqlJobStore, sqlite_url
+
+    store = SqlJobStore(sqlite_url(tmp_path / "s.db"))
+    app = create_app(ApiSettings(data_dir=tmp_path, max_queued_jobs=4), store)
+    with TestClient(app, base_url="http://127.0.0.1") as c:
+        made = c.post("/studies", json=body(variants=[{"nodes": 3}, {"nodes": 4}]))
+        assert made.status_code == 201
+        jobs = made.json()["jobs"]
+        assert [c.get(f"/jobs/{j}").json()["n_unknowns"] for j in jobs] == [81, 108]
+        warm = c.post("/studies", json=body(variants=[{"nodes": 3}], warm_start="nosuch"))
+        assert warm.status_code == 422 and warm.json()["detail"][0]["loc"] == [
+            "body", "warm_start"]
+        full = c.post("/studies", json=body(grid={"nodes": [3, 4, 5]}))
+        assert full.status_code == 429
+        assert c.get("/studies/nosuch").status_code == 404
+        assert c.get("/studies/nosuch/compare").status_code == 404
+        study_id = made.json()["id"]
+        assert c.delete(f"/studies/{study_id}").status_code == 409
+        cancelled = c.post(f"/studies/{study_id}/cancel").json()
+        assert cancelled["status"] == "cancelled"
+        assert [v["status"] for v in cancelled["variants"]] == ["cancelled"] * 2
+        with c.stream("GET", f"/studies/{study_id}/events") as stream:
+            text = "".join(stream.iter_text())
+        assert text.index("event: status") < text.index("event: end")
+        assert c.delete(f"/studies/{study_id}").status_code == 204
+        assert c.get("/studies").json()["total"] == 0
+    store.close()
