@@ -22,7 +22,9 @@ from msk_api.model_export import router as model_export_router
 from msk_api.routers import dashboard, events, jobs, meta, results
 from msk_api.runner import EmbeddedRunner
 from msk_api.settings import ApiSettings
+from msk_api.studies_routes import studies_router
 from msk_services.jobs import JobStore
+from msk_services.sqlstore import SqlJobStore
 
 VERSION = meta.VERSION
 __all__ = ["VERSION", "WorkerSource", "create_app"]
@@ -58,5 +60,7 @@ def create_app(settings: ApiSettings, store: JobStore, *,
     for router in (meta.router, model_export_router, jobs.router, results.router,
                    events.router, dashboard.router):
         app.include_router(router)
+    if isinstance(store, SqlJobStore):  # studies live in SQL tables beside the jobs
+        app.include_router(studies_router(store, settings, ctx.run_root))
     dashboard.mount_static(app)
     return app

@@ -10,10 +10,11 @@ from msk_cli import output, runtime
 from msk_cli.argtypes import positive_int, readable_file, spec_field
 from msk_cli.parents import Parents
 from msk_cli.parser import Commands
+from msk_cli.study_cmd import add_bench_study
 
 
 def register(commands: Commands, parents: Parents) -> None:
-    """Add ``msk bench iteration|distributed|sim``."""
+    """Add ``msk bench iteration|distributed|sim|study``."""
     bench = commands.add_parser("bench", help="benchmarks").add_subparsers(dest="what",
                                                                           required=True)
     bi = bench.add_parser("iteration", parents=[parents.json],
@@ -35,6 +36,7 @@ def register(commands: Commands, parents: Parents) -> None:
     bs.add_argument("--threads", type=positive_int, default=None)
     bs.add_argument("--dt", type=spec_field("ModelSpec", "timestep_s"), default=None)
     bs.set_defaults(func=cmd_bench_sim)
+    add_bench_study(bench)
 
 
 def _spec(args: argparse.Namespace) -> Any:

@@ -31,6 +31,7 @@ def cmd_coordinator(args: argparse.Namespace) -> int:
     """Exit status 130 when interrupted (running jobs resume at the next start)."""
     import logging
 
+    from msk_cli.study_cmd import serve_pool
     from msk_services.coordinator import Coordinator
 
     logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
@@ -43,7 +44,7 @@ def cmd_coordinator(args: argparse.Namespace) -> int:
             while coord.run_once():
                 pass
         else:
-            coord.serve_forever(args.poll, handle_signals=True)
+            serve_pool(store, args)  # MSK_MAX_RUNNING jobs at once
     except KeyboardInterrupt:
         print("msk: coordinator interrupted; running jobs resume when it starts again",
               file=sys.stderr)

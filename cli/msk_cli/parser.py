@@ -17,7 +17,8 @@ from typing import TYPE_CHECKING, NoReturn, cast
 
 from msk_cli.parents import Parents, build_parents
 
-COMMANDS = ("model", "simulate", "solve", "worker", "serve", "coordinator", "jobs", "bench")
+COMMANDS = ("model", "simulate", "solve", "worker", "serve", "coordinator", "jobs", "study",
+            "bench")
 """The command groups in the order ``msk --help`` lists them; ``"x"`` is ``msk_cli.x_cmd``."""
 
 if TYPE_CHECKING:

@@ -37,6 +37,7 @@ def cmd_serve(args: argparse.Namespace) -> int:
     from msk_api.app import create_app
     from msk_api.runner import EmbeddedRunner, embedded_owner
     from msk_api.settings import ApiSettings
+    from msk_cli.study_cmd import embedded_pool
     from msk_services.sqlstore import SqlJobStore
 
     logging.basicConfig(level=args.loglevel, format="%(asctime)s %(name)s %(message)s",
@@ -51,7 +52,8 @@ def cmd_serve(args: argparse.Namespace) -> int:
         store = SqlJobStore(settings.resolved_database_url,
                             owner=embedded_owner(settings.data_dir))
         runner = EmbeddedRunner(store, settings.runs_dir, threads=settings.runner_threads,
-                                write_report=settings.write_report)
+                                write_report=settings.write_report,
+                                pool=embedded_pool(settings.max_running))
     else:
         from msk_worker.celery_app import create_app as celery_app
         from msk_worker.inspect import CeleryWorkers

@@ -166,7 +166,7 @@ class MemoryJobStore:
         with self.database.lock:
             entry = self._entry(job_id)
             status = entry.job.status
-            if status is Status.QUEUED:
+            if status in (Status.QUEUED, Status.WAITING):
                 return self._update(entry, status=Status.CANCELLED, finished_at=time.time(),
                                     cancel_requested=True,
                                     message="cancelled by request before it started")
@@ -194,16 +194,18 @@ class MemoryJobStore:
         with self.database.lock:
             entry = self._entry(job_id)
             job = entry.job
-            if not job.status.resumable:
+            if not (job.status.resumable or job.status is Status.WAITING):
                 raise JobStateError(job_id, f"job {job_id} is {job.status.value}; only a "
-                                    "cancelled, failed or iteration-limited job can be "
-                                    "resumed")
+                                    "waiting, cancelled, failed or iteration-limited job can "
+                                    "be queued again")
             changes: dict[str, Any] = {}
             if spec is not None:
                 changes = {"spec": spec.model_dump_json(), "parsed_spec": spec}
             return self._update(entry, status=Status.QUEUED, finished_at=None,
                                 cancel_requested=False, error=None, result=None,
-                                message=f"resumed after {job.status.value}", **changes)
+                                message="released: its base job has ended"
+                                if job.status is Status.WAITING
+                                else f"resumed after {job.status.value}", **changes)
 
     def delete(self, job_id: str) -> None:
         with self.database.lock:

@@ -276,7 +276,7 @@ class SqlJobStore:
             job = self._get(conn, job_id)
             where = sa.update(jobs).where(jobs.c.id == job_id)
             now = time.time()
-            if job.status is JobStatus.QUEUED:
+            if job.status in (JobStatus.QUEUED, JobStatus.WAITING):
                 conn.execute(where.values(status=JobStatus.CANCELLED.value,
                                           finished_at=now, cancel_requested=True,
                                           updated_at=now,
@@ -291,14 +291,15 @@ class SqlJobStore:
     def requeue(self, job_id: str, spec: ProblemSpec | None = None) -> Job:
         with self._write() as conn:
             job = self._get(conn, job_id)
-            if not job.status.resumable:
+            if not (job.status.resumable or job.status is JobStatus.WAITING):
                 raise JobStateError(job_id, f"job {job_id} is {job.status.value}; only a "
-                                    "cancelled, failed or iteration-limited job can be "
-                                    "resumed")
+                                    "waiting, cancelled, failed or iteration-limited job can "
+                                    "be queued again")
             values: dict[str, Any] = dict(
                 status=JobStatus.QUEUED.value, finished_at=None, cancel_requested=False,
                 error=None, result=None, updated_at=time.time(),
-                message=f"resumed after {job.status.value}")
+                message="released: its base job has ended" if job.status is JobStatus.WAITING
+                else f"resumed after {job.status.value}")
             if spec is not None:
                 values["spec"] = spec.model_dump_json()
             conn.execute(sa.update(jobs).where(jobs.c.id == job_id).values(**values))

@@ -15,6 +15,7 @@ class Status(StrEnum):
     """Where a solve or a job stands."""
 
     QUEUED = "queued"  # a job waiting for a coordinator
+    WAITING = "waiting"  # a study's variant held until its base job ends (then queued)
     RUNNING = "running"
     CONVERGED = "converged"
     STALLED = "stalled"  # no acceptable step although the point is not stationary
@@ -34,7 +35,7 @@ class Status(StrEnum):
         return self in RESUMABLE
 
 
-ACTIVE: frozenset[Status] = frozenset({Status.QUEUED, Status.RUNNING})
+ACTIVE: frozenset[Status] = frozenset({Status.QUEUED, Status.WAITING, Status.RUNNING})
 """A job in one of these may be cancelled and may not be deleted."""
 TERMINAL: frozenset[Status] = frozenset(Status) - ACTIVE
 RESUMABLE: frozenset[Status] = frozenset({Status.CANCELLED, Status.FAILED,

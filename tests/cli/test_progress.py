@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from msk_cli.progress import MAX_COLUMNS, SolveProgress
-from msk_services.solve import Progress
+from msk_services.iteration import Iteration as Progress
 from tests.cli.terminal import (
     displayed_lines,
     msk,

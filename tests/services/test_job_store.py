@@ -57,6 +57,7 @@ from msk_services.sqlstore import (
     metadata,
     sqlite_url,
 )
+from msk_services.studies import store as _study_tables  # noqa: F401 (they join metadata)
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_test_{os.getpid()}")
@@ -416,7 +417,8 @@ def test_migrations_upgrade_an_empty_database_and_downgrade_to_nothing(sql_url: 
             assert sa.inspect(conn).get_table_names() == []
             command.upgrade(alembic_config(conn), "head")
             assert set(sa.inspect(conn).get_table_names()) == {
-                "alembic_version", "jobs", "iterations", "artifacts"}
+                "alembic_version", "jobs", "iterations", "artifacts", "studies",
+                "study_variants"}
             # the store's tables are what the migrations build
             assert compare_metadata(MigrationContext.configure(conn), metadata) == []
             command.downgrade(alembic_config(conn), "base")
@@ -480,7 +482,8 @@ def extreme_specs() -> dict[str, ProblemSpec]:
     return out
 
 
-ROUND_TRIP = {**{f"example-{p.stem}": load_spec(p) for p in sorted(EXAMPLES.glob("*.json"))},
+ROUND_TRIP = {**{f"example-{p.stem}": load_spec(p) for p in sorted(EXAMPLES.glob("*.json"))
+                 if not p.name.startswith("study-")},  # study-*.json: studies
               **examples(), **extreme_specs()}
 
 
