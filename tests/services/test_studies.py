@@ -14,6 +14,7 @@ import pytest
 from pydantic import ValidationError
 
 from msk_services.evaluators import LocalEvaluator
+from msk_services.iteration import Iteration
 from msk_services.jobs import JobStateError, JobStatus
 from msk_services.pool import CoordinatorPool, PoolSettings, claim_one_stale, slot_owner
 from msk_services.spec import ProblemSpec
@@ -119,7 +120,7 @@ def test_warm_variants_wait_for_the_base_job_and_start_from_its_iterate(
     assert store.claim_next() is None  # held variants are not claimed
     assert studies.release_ready() == 0  # the base job still runs
     x = np.linspace(0.1, 0.9, 54)
-    store.record_iteration(base.id, {"iteration": 1}, iterate=x)
+    store.record_iteration(base.id, Iteration(iteration=1, iterate=x))
     store.finish(base.id, JobStatus.ITERATION_LIMIT, "done", {"jump_height_m": 0.3})
     assert studies.release_ready() == 2 and studies.release_ready() == 0
     first, second = (store.get(i).problem_spec() for i in held)
