@@ -72,7 +72,8 @@ def store(args: argparse.Namespace) -> Any:
     try:
         return SqlJobStore(url)
     except (SQLAlchemyError, ValueError) as exc:
-        raise UsageError(f"--db {redact(url)}: cannot open the job store: "
+        raise UsageError(f"--db {redact(getattr(args, 'db', None) or url)}: cannot open the "
+                         f"job store: "
                          f"{first_line(exc)}") from None
 
 

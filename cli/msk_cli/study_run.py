@@ -22,20 +22,9 @@ from msk_services.studies.spec import StudySpec
 
 def load_study(path: Path) -> StudySpec:
     """Read and validate a study file; errors name the variant and the field."""
-    from pydantic import ValidationError
+    from msk_services.spec import load_json_file
 
-    from msk_services.spec import SpecError
-
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SpecError(f"{path}: {exc.strerror}") from exc
-    try:
-        return StudySpec.model_validate_json(text)
-    except ValidationError as exc:
-        lines = [f"{'.'.join(str(p) for p in e['loc']) or '(study)'}: {e['msg']}"
-                 for e in exc.errors()]
-        raise SpecError(f"{path}: invalid study\n  " + "\n  ".join(lines)) from exc
+    return load_json_file(path, StudySpec, "study")
 
 
 def folder_name(position: int, overrides: dict[str, Any]) -> str:

@@ -11,7 +11,7 @@ import json
 import unicodedata
 from dataclasses import fields, replace
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -21,6 +21,8 @@ from msk_model.ground import GroundParams
 from msk_model.muscles import ACTUATORS
 from msk_model.objective import PENALTY_WEIGHT
 from msk_model.options import MuscleCurves
+
+_Model = TypeVar("_Model", bound=BaseModel)
 
 
 class _Strict(BaseModel):
@@ -189,11 +191,7 @@ class ProblemSpec(_Strict):
     @field_validator("name")
     @classmethod
     def _printable_name(cls, v: str) -> str:
-        bad = refused_name_character(v)
-        if bad is not None:
-            raise ValueError(f"the name may not hold control, surrogate or bidirectional "
-                             f"characters; it holds {bad}")
-        return v
+        return printable_name(v)
 
     @model_validator(mode="after")
     def _consistent(self) -> ProblemSpec:
@@ -226,8 +224,18 @@ class SpecError(ValueError):
     """A spec that cannot be read; the message names the field."""
 
 
-def load_spec(path: Path) -> ProblemSpec:
-    """Read and validate a spec file; errors name the failing field."""
+def printable_name(v: str) -> str:
+    """``v``, or ValueError if it holds a character a name may not (for validators)."""
+    bad = refused_name_character(v)
+    if bad is not None:
+        raise ValueError(f"the name may not hold control, surrogate or bidirectional "
+                         f"characters; it holds {bad}")
+    return v
+
+
+def load_json_file(path: Path, model: type[_Model], what: str) -> _Model:
+    """Read and validate a JSON file as ``model``; a SpecError names the failing fields
+    (``what``: "problem spec", "study", for the message)."""
     from pydantic import ValidationError
 
     try:
@@ -235,11 +243,17 @@ def load_spec(path: Path) -> ProblemSpec:
     except OSError as exc:
         raise SpecError(f"{path}: {exc.strerror}") from exc
     try:
-        return ProblemSpec.model_validate_json(text)
+        return model.model_validate_json(text)
     except ValidationError as exc:
-        lines = [f"{'.'.join(str(p) for p in e['loc']) or '(spec)'}: {e['msg']}"
+        root = f"({what.split()[-1]})"
+        lines = [f"{'.'.join(str(p) for p in e['loc']) or root}: {e['msg']}"
                  for e in exc.errors()]
-        raise SpecError(f"{path}: invalid problem spec\n  " + "\n  ".join(lines)) from exc
+        raise SpecError(f"{path}: invalid {what}\n  " + "\n  ".join(lines)) from exc
+
+
+def load_spec(path: Path) -> ProblemSpec:
+    """Read and validate a spec file; errors name the failing field."""
+    return load_json_file(path, ProblemSpec, "problem spec")
 
 
 def examples() -> dict[str, ProblemSpec]:

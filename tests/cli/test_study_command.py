@@ -23,8 +23,17 @@ TINY = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15, "time_limit_s": 0.45
 
 
 def test_the_rise_time_example_is_the_papers_problem_at_four_rise_times() -> None:
+    """The base is the paper's spec started from its committed optimum
+    (examples/paper-solution.csv, the right side), so the base job converges at once and
+    every variant starts from the paper's solution."""
     study = load_study(ROOT / "examples" / "study-activation-rise.json")
-    assert study.base == load_spec(ROOT / "examples" / "paper-squat-jump.json")
+    paper = load_spec(ROOT / "examples" / "paper-squat-jump.json")
+    assert study.base.model_copy(update={"initial_guess": paper.initial_guess}) == paper
+    with open(ROOT / "examples" / "paper-solution.csv") as f:
+        rows = list(csv.DictReader(f))
+    right = [c for c in rows[0] if c.endswith("_r")]
+    assert study.base.initial_guess.kind == "values"
+    assert study.base.initial_guess.values == [[float(r[c]) for c in right] for r in rows]
     assert [v.spec.model.tau_rise_s for v in study.expand()] == [0.022, 0.030, 0.040, 0.050]
     assert study.warm_start is True
 

@@ -19,7 +19,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from msk_services.spec import ProblemSpec, refused_name_character
+from msk_services.spec import ProblemSpec, printable_name
 
 MAX_VARIANTS = 256
 """The most variants one study may hold."""
@@ -135,11 +135,7 @@ class StudySpec(BaseModel):
     @field_validator("name")
     @classmethod
     def _printable(cls, v: str) -> str:
-        bad = refused_name_character(v)
-        if bad is not None:
-            raise ValueError(f"the name may not hold control or bidirectional characters; "
-                             f"it holds {bad}")
-        return v
+        return printable_name(v)
 
     @model_validator(mode="after")
     def _variants_valid(self) -> StudySpec:
