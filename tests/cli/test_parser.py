@@ -1,6 +1,7 @@
 """The parser assembled from the command modules keeps every option and default of the
-single-module parser it replaced (issue 12), and a new command group is one module plus
-one name in ``COMMANDS``."""
+single-module parser it replaced (issue 12), except the job store's defaults, which now
+come from the one settings object (decision 0030); the study commands came after
+(issue 13). A new command group is one module plus one name in ``COMMANDS``."""
 
 from __future__ import annotations
 
@@ -42,9 +43,13 @@ OPTIONS = {
     "bench distributed": (["--broker", "--json", "--rounds", "--spec", "--threads",
                            "--workers"], []),
     "bench sim": (["--dt", "--json", "--threads"], []),
+    "study": (["--broker", "--max-running", "--out", "--quiet", "--workers"], ["spec"]),
+    "bench study": (["--broker", "--iterations", "--jobs", "--json", "--spec", "--threads",
+                     "--workers"], []),
 }
 
-# Minimal command lines and what the old parser made of them (no MSK_* environment).
+# Minimal command lines and what the old parser made of them (no MSK_* environment); --db
+# and the coordinator's --runs are None, for msk_services.settings to fill in.
 DEFAULTS: list[tuple[list[str], dict[str, Any]]] = [
     (["model", "strength"], {"json": False, "out": None}),
     (["model", "export", "--format", "osim", "--out", "m.osim"],
@@ -58,11 +63,11 @@ DEFAULTS: list[tuple[list[str], dict[str, Any]]] = [
                   "hostname": None, "loglevel": "INFO"}),
     (["serve"], {"host": "127.0.0.1", "port": 8000, "data_dir": None, "threads": None,
                  "no_report": False, "access_log": False, "loglevel": "INFO", "broker": None}),
-    (["coordinator"], {"db": "runs/jobs.db", "runs": "runs/jobs", "broker": None,
+    (["coordinator"], {"db": None, "runs": None, "broker": None,
                        "workers": None, "poll": 1.0, "once": False, "loglevel": "INFO"}),
-    (["jobs", "submit", SPEC], {"spec": SPEC, "db": "runs/jobs.db"}),
-    (["jobs", "list"], {"db": "runs/jobs.db", "status": None, "json": False}),
-    (["jobs", "delete", "i"], {"id": "i", "db": "runs/jobs.db", "runs": None}),
+    (["jobs", "submit", SPEC], {"spec": SPEC, "db": None}),
+    (["jobs", "list"], {"db": None, "status": None, "json": False}),
+    (["jobs", "delete", "i"], {"id": "i", "db": None, "runs": None}),
     (["bench", "distributed", "--workers", "2"],
      {"workers": 2, "threads": 1, "spec": None, "rounds": 2, "broker": None, "json": False}),
     (["bench", "sim"], {"json": False, "threads": None, "dt": None}),
@@ -103,12 +108,23 @@ def test_defaults_are_unchanged(argv: list[str], expected: dict[str, Any]) -> No
         "command", "what"}
 
 
-def test_the_job_store_default_follows_the_environment(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("MSK_JOBS_DB", "other.db")
-    assert msk_parser.build_parser().parse_args(["jobs", "list"]).db == "other.db"
+def test_the_job_store_default_follows_the_environment(monkeypatch: pytest.MonkeyPatch,
+                                                        tmp_path: Path) -> None:
+    """Without --db every command opens the settings' database: $MSK_DATABASE_URL, else
+    the old $MSK_JOBS_DB, else data/msk.db (as msk serve); --db wins over both."""
+    from msk_cli import runtime
+
+    def url(argv: list[str]) -> str:
+        return str(runtime.settings(msk_parser.build_parser().parse_args(argv))
+                   .resolved_database_url)
+
+    assert url(["jobs", "list"]).endswith("data/msk.db")
+    monkeypatch.setenv("MSK_JOBS_DB", str(tmp_path / "other.db"))
+    assert url(["jobs", "list"]).endswith("other.db")
     monkeypatch.setenv("MSK_DATABASE_URL", "sqlite:///x.db")
     for argv in (["jobs", "list"], ["coordinator"]):
-        assert msk_parser.build_parser().parse_args(argv).db == "sqlite:///x.db"
+        assert url(argv) == "sqlite:///x.db"
+    assert url(["jobs", "list", "--db", "sqlite:///y.db"]) == "sqlite:///y.db"
 
 
 def test_a_command_group_is_one_module_and_one_name(

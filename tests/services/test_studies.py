@@ -152,7 +152,7 @@ def test_a_stale_job_is_taken_over_one_at_a_time(store: SqlJobStore) -> None:
 def _iterates(store: SqlJobStore, job_id: str) -> list[bytes]:
     out = []
     for r in store.iterations(job_id):
-        x = store.iterate(job_id, int(r["iteration"]))
+        x = store.iterate(job_id, r.iteration)
         assert x is not None
         out.append(x.tobytes())
     return out
