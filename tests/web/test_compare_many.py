@@ -45,7 +45,12 @@ def test_compare_three_jobs_on_the_results_tab(server: Server, page: Any) -> Non
     # remove the first compared job: the other stays
     page.locator(f"#compare-chips .chip[data-job='{slow}'] button").click()
     page.wait_for_url(re.compile(rf"vs={mid}$"))
-    page.locator("#compare-legend [data-run]").nth(1).wait_for()
+    # the Results tab renders again: wait for the new legend and table, not the old ones
+    page.wait_for_function(
+        """(slow) => document.querySelectorAll('#compare-legend [data-run]').length === 2
+              && !document.querySelector(`#measures-table tr[data-job='${slow}']`)
+              && document.querySelectorAll('#measures-table tbody tr').length === 2""",
+        arg=slow)
     assert page.locator("#compare-legend [data-run]").count() == 2
     assert page.locator(f"#measures-table tr[data-job='{slow}']").count() == 0
 
