@@ -14,11 +14,9 @@ directory, bit for bit; a requeued (resumed) job continues from its saved state
 from __future__ import annotations
 
 import logging
-import signal
 import threading
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 from msk_services.evaluators import Evaluator
 from msk_services.iteration import Iteration
@@ -100,28 +98,6 @@ class Coordinator:
             return False
         self._run(job, resume=self._resumable(job.id))
         return True
-
-    def serve_forever(self, poll_s: float = 1.0, *, handle_signals: bool = False) -> None:
-        """Recover, then run queued jobs until ``stop()`` (or SIGTERM/SIGINT with
-        ``handle_signals``, which must be called from the main thread)."""
-        previous: dict[int, Any] = {}
-        if handle_signals:
-            def on_signal(signum: int, frame: Any) -> None:
-                if self.stopping:
-                    raise KeyboardInterrupt
-                log.warning("stopping after the current iteration (signal %d)", signum)
-                self.stop()
-
-            for sig in (signal.SIGTERM, signal.SIGINT):
-                previous[sig] = signal.signal(sig, on_signal)
-        try:
-            self.recover()
-            while not self.stopping:
-                if not self.run_once():
-                    self._stop.wait(poll_s)
-        finally:
-            for num, handler in previous.items():
-                signal.signal(num, handler)
 
     def close(self) -> None:
         if self._evaluator is not None:

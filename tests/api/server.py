@@ -102,7 +102,13 @@ def events(client: httpx.Client, job_id: str, *, last_event_id: int | str | None
            timeout_s: float = 180.0) -> Iterator[Event]:
     """The job's server-sent events, parsed, until the server closes the stream."""
     headers = {"Last-Event-ID": str(last_event_id)} if last_event_id is not None else {}
-    with client.stream("GET", f"/jobs/{job_id}/events", headers=headers,
+    yield from stream_events(client, f"/jobs/{job_id}/events", headers, timeout_s)
+
+
+def stream_events(client: httpx.Client, path: str, headers: dict[str, str] | None = None,
+                  timeout_s: float = 180.0) -> Iterator[Event]:
+    """The server-sent events of ``path``, parsed, until the server closes the stream."""
+    with client.stream("GET", path, headers=headers or {},
                        timeout=httpx.Timeout(timeout_s)) as response:
         response.raise_for_status()
         assert response.headers["content-type"].startswith("text/event-stream")

@@ -12,7 +12,7 @@ from typing import Any
 import httpx
 import pytest
 
-from tests.api.server import Event, Server, serving, strict_json, tiny_spec
+from tests.api.server import Event, Server, serving, stream_events, strict_json, tiny_spec
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_study_api_{os.getpid()}")
@@ -28,23 +28,7 @@ def study_server(request: pytest.FixtureRequest,
 
 
 def study_events(client: httpx.Client, study_id: str) -> list[Event]:
-    import json
-
-    out: list[Event] = []
-    with client.stream("GET", f"/studies/{study_id}/events",
-                       timeout=httpx.Timeout(300.0)) as response:
-        response.raise_for_status()
-        assert response.headers["content-type"].startswith("text/event-stream")
-        current: dict[str, str] = {}
-        for line in response.iter_lines():
-            if line == "":
-                if "event" in current:
-                    out.append(Event(current["event"], json.loads(current.get("data", "null"))))
-                current = {}
-            elif not line.startswith(":"):
-                key, _, value = line.partition(":")
-                current[key] = value[1:] if value.startswith(" ") else value
-    return out
+    return list(stream_events(client, f"/studies/{study_id}/events", timeout_s=300.0))
 
 
 def body(**fields: Any) -> dict[str, Any]:
