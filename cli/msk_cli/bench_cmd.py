@@ -35,6 +35,9 @@ def register(commands: Commands, parents: Parents) -> None:
     bs = bench.add_parser("sim", parents=[parents.json], help="integration steps per second")
     bs.add_argument("--threads", type=positive_int, default=None)
     bs.add_argument("--dt", type=spec_field("ModelSpec", "timestep_s"), default=None)
+    bs.add_argument("--repeats", type=positive_int, default=3,
+                    help="timings of each figure (default 3): the best is reported, and on "
+                         "one thread the median too")
     bs.set_defaults(func=cmd_bench_sim)
     add_bench_study(bench)
 
@@ -66,5 +69,6 @@ def cmd_bench_distributed(args: argparse.Namespace) -> int:
 def cmd_bench_sim(args: argparse.Namespace) -> int:
     from msk_model.bench import bench_sim
 
-    output.emit(bench_sim(runtime.model(args), threads=args.threads), args.json)
+    output.emit(bench_sim(runtime.model(args), threads=args.threads, repeats=args.repeats),
+                args.json)
     return 0

@@ -28,21 +28,22 @@ def _jump_like_excitations(model: JumpModel, t_end: float) -> Excitations:
 
 
 def _batch_rates(model: JumpModel, exc: Excitations, state: np.ndarray, t_end: float,
-                 threads: int, repeats: int) -> dict[int, float]:
-    """Steps per second of batches of 4 x ``threads`` runs on 1 and ``threads`` threads."""
+                 threads: int, repeats: int) -> dict[int, tuple[float, float]]:
+    """Steps per second of batches of 4 x ``threads`` runs on 1 and ``threads`` threads:
+    (best, median) over ``repeats`` timings of each."""
     nsim = 4 * threads
     node_u = np.broadcast_to(exc.values, (nsim, *exc.values.shape)).copy()
     rates = {}
     for n in sorted({1, threads}):
         sim = BatchSimulator(model, n)
-        best = np.inf
+        times = []
         total = 0
         for _ in range(repeats):
             t = time.perf_counter()
             res = sim.run(exc.times, node_u, state, t_end=t_end, liftoff_min_t=t_end)
-            best = min(best, time.perf_counter() - t)
+            times.append(time.perf_counter() - t)
             total = sum(r.steps for r in res)
-        rates[n] = total / best
+        rates[n] = (total / min(times), total / float(np.median(times)))
     return rates
 
 
@@ -67,8 +68,9 @@ def _bare_rate(model: JumpModel, qpos: np.ndarray, t_end: float, repeats: int) -
 
 def bench_sim(model: JumpModel, *, t_end: float = 0.3, repeats: int = 3,
               threads: int | None = None) -> dict[str, Any]:
-    """Steps per second of the full model on one thread and on all threads, the
-    bare MuJoCo step of the same skeleton and tendons, and a 0.3 s simulation."""
+    """Steps per second of the full model on one thread and on all threads (the best of
+    ``repeats`` timings, and on one thread also their median: this host's speed drifts),
+    the bare MuJoCo step of the same skeleton and tendons, and a 0.3 s simulation."""
     threads = threads or os.cpu_count() or 1
     eq = equilibrium(model)
     exc = _jump_like_excitations(model, t_end)
@@ -86,16 +88,18 @@ def bench_sim(model: JumpModel, *, t_end: float = 0.3, repeats: int = 3,
     rates = _batch_rates(model, exc, eq.state, t_end, threads, repeats)
     bare_rate = _bare_rate(model, eq.qpos, t_end, repeats)
     return {
-        "steps_per_s_1thread": rates[1],
-        "steps_per_s_all_threads": rates[threads],
+        "steps_per_s_1thread": rates[1][0],
+        "steps_per_s_1thread_median": rates[1][1],
+        "steps_per_s_all_threads": rates[threads][0],
         "threads": threads,
-        "parallel_speedup": rates[threads] / rates[1],
+        "repeats": repeats,
+        "parallel_speedup": rates[threads][0] / rates[1][0],
         "dt": dt,
         "sim_0p3s_ms_1thread": 1000 * best_single * (0.3 / t_end),
         "sim_steps": steps,
         "sim_status": status,
         "bare_mujoco_steps_per_s": bare_rate,
-        "full_over_bare_cost": bare_rate / rates[1],
+        "full_over_bare_cost": bare_rate / rates[1][0],
         "cpu_count": os.cpu_count(),
         "mujoco_version": mujoco.__version__,
     }

@@ -134,6 +134,7 @@ def mjcf_xml(model: JumpModel, *, squat_qpos: np.ndarray | None = None,
     flag = root.find("option/flag")
     if flag is not None:
         flag.set("contact", "enable")
+        flag.set("constraint", "enable")
     act = root.find("actuator")
     if act is None or act.find(f"general[@name='{GROUND_ACTUATOR}']") is None:
         raise ValueError("not a simulated msk model: no ground actuator")

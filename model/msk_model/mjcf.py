@@ -243,7 +243,9 @@ def build_mjcf(options: ModelOptions | None = None, *, paths: dict[str, Any] | N
     ET.SubElement(root, "compiler", angle="radian", autolimits="true")
     opt = ET.SubElement(root, "option", timestep=f"{options.timestep:.6g}", gravity="0 -9.81 0",
                         integrator="Euler")
-    ET.SubElement(opt, "flag", contact="disable")
+    # no contacts (the ground is the core's springs), no joint limits, equalities or friction
+    # loss: the model has no constraint, so MuJoCo's constraint stage is skipped (0038)
+    ET.SubElement(opt, "flag", contact="disable", constraint="disable")
     ET.SubElement(root, "size", nuserdata=str(NUSERDATA))
     ET.SubElement(root, "visual").append(ET.Element("global", offwidth="1280",
                                                     offheight="960"))

@@ -102,10 +102,18 @@ def _cache_dir() -> Path:
     return Path(tempfile.mkdtemp(prefix="msk-native-"))
 
 
+# Optimisation without changing a bit of the results: no -ffast-math and no -march
+# (0038). -flto and -fno-semantic-interposition let the compiler inline the core's
+# exported curve functions into the muscle and ground loops.
+CFLAGS: tuple[str, ...] = ("-O3", "-flto", "-fno-semantic-interposition", "-fPIC", "-shared",
+                           "-fvisibility=hidden", "-std=c11", "-D_GNU_SOURCE")
+
+
 def _source_key() -> str:
     h = hashlib.sha256()
     for f in sorted(CSRC.glob("*.[ch]")):
         h.update(f.read_bytes())
+    h.update(" ".join(CFLAGS).encode())
     h.update(mujoco.__version__.encode())
     h.update(sys.platform.encode())
     return h.hexdigest()[:16]
@@ -122,12 +130,7 @@ def build(force: bool = False) -> Path:
     cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
     cmd = [
         *cc.split()[:1],
-        "-O3",
-        "-fPIC",
-        "-shared",
-        "-fvisibility=hidden",
-        "-std=c11",
-        "-D_GNU_SOURCE",
+        *CFLAGS,
         f"-I{_mujoco_dir() / 'include'}",
         *(str(f) for f in sorted(CSRC.glob("*.c"))),
         "-o",

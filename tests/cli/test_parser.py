@@ -42,7 +42,7 @@ OPTIONS = {
     "bench iteration": (["--json", "--spec", "--workers"], []),
     "bench distributed": (["--broker", "--json", "--rounds", "--spec", "--threads",
                            "--workers"], []),
-    "bench sim": (["--dt", "--json", "--threads"], []),
+    "bench sim": (["--dt", "--json", "--repeats", "--threads"], []),
     "study": (["--broker", "--max-running", "--out", "--quiet", "--workers"], ["spec"]),
     "bench study": (["--broker", "--iterations", "--jobs", "--json", "--spec", "--threads",
                      "--workers"], []),
@@ -70,7 +70,7 @@ DEFAULTS: list[tuple[list[str], dict[str, Any]]] = [
     (["jobs", "delete", "i"], {"id": "i", "db": None, "runs": None}),
     (["bench", "distributed", "--workers", "2"],
      {"workers": 2, "threads": 1, "spec": None, "rounds": 2, "broker": None, "json": False}),
-    (["bench", "sim"], {"json": False, "threads": None, "dt": None}),
+    (["bench", "sim"], {"json": False, "threads": None, "dt": None, "repeats": 3}),
 ]
 
 
