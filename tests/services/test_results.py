@@ -160,10 +160,10 @@ def test_metrics_are_the_hand_checked_numbers(model: JumpModel, run: Any) -> Non
     assert m["peak_acom_mps2"] == pytest.approx(m["peak_vgrf_n"] / model.mass - G)
     q7 = np.degrees(traj.q[:, 6])
     assert m["back_extension_deg"] == pytest.approx(q7[k] - q7[0])
-    # excitation 0.05 + 0.75 t / 0.05 first exceeds 0.4 (half of 0.8) after 0.02333 s
-    dt = model.mj.opt.timestep
+    # excitation 0.05 + 0.75 t / 0.05 crosses 0.4 (half of 0.8) at 0.02333 s: between
+    # two frames of one linear piece, so the interpolated onset is exact
     for name in EXTENSORS:
-        assert 0.05 * 7 / 15 < m[f"onset_{name}_s"] <= 0.05 * 7 / 15 + dt + 1e-12
+        assert m[f"onset_{name}_s"] == pytest.approx(0.05 * 7 / 15, abs=1e-12)
     assert m["onset_RF_s"] is None  # never above 0.05
     assert m["proximal_to_distal"] is False  # all extensors start together
     assert json.loads((out / "metrics.json").read_text()) == pytest.approx(m)
@@ -178,7 +178,34 @@ def test_proximal_to_distal_when_the_plantarflexors_start_later(model: JumpModel
         j = model.muscle_names.index(name)
         u[:, j] = np.where(late, u[:, j], 0.05)
     m = results.jump_metrics(model, dataclasses.replace(traj, excitation=u), 1.0)
-    assert m["onset_SOL_s"] > 0.1 and m["proximal_to_distal"] is True
+    # a step at 0.1 s: the interpolated crossing lies within the frame before it
+    assert m["onset_SOL_s"] > 0.1 - (traj.time[1] - traj.time[0])
+    assert m["proximal_to_distal"] is True
+    assert m["onset_gap_s"] == pytest.approx(
+        min(m["onset_SOL_s"], m["onset_GAS_s"]) - max(m[f"onset_{p}_s"] for p in results.PROXIMAL))
+
+
+@pytest.mark.parametrize(("delay", "ordered"), [(0.0, False), (0.4e-3, False),
+                                                (results.ONSET_TIE_S + 1e-4, True)])
+def test_onsets_closer_than_the_tie_tolerance_are_no_order(
+        model: JumpModel, run: Any, delay: float, ordered: bool) -> None:
+    """GAS and SOL delayed behind the extensors by ``delay``: under ``ONSET_TIE_S`` (1 ms)
+    the onsets tie, whatever the rounding of the crossing puts first."""
+    traj = run[0]
+    u = traj.excitation.copy()
+    for name in ("SOL_r", "GAS_r"):
+        j = model.muscle_names.index(name)
+        u[:, j] = np.interp(traj.time - delay, traj.time, traj.excitation[:, j])
+    m = results.jump_metrics(model, dataclasses.replace(traj, excitation=u), 1.0)
+    assert m["onset_gap_s"] == pytest.approx(delay, abs=1e-9)
+    assert m["proximal_to_distal"] is ordered
+
+
+def test_onset_interpolates_between_frames() -> None:
+    t = np.array([0.0, 0.01, 0.02, 0.03])
+    assert results.onset_time(t, np.array([0.0, 0.2, 0.6, 1.0])) == pytest.approx(0.0175)
+    assert results.onset_time(t, np.array([0.8, 0.9, 1.0, 1.0])) == 0.0
+    assert results.onset_time(t, np.array([0.0, 0.05, 0.08, 0.0])) is None
 
 
 def test_no_liftoff_has_no_liftoff_time(model: JumpModel) -> None:

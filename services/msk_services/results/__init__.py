@@ -18,7 +18,7 @@ from msk_services.results.exports import (
     write_sto,
 )
 from msk_services.results.files import jsonable, write_all, write_outputs
-from msk_services.results.metrics import ONSET_MIN_PEAK, jump_metrics, onset_time
+from msk_services.results.metrics import ONSET_MIN_PEAK, ONSET_TIE_S, jump_metrics, onset_time
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISTAL,
@@ -32,7 +32,7 @@ from msk_services.results.paper import (
 from msk_services.results.report import comparison_rows, renewed_contact_text, write_report
 
 __all__ = [
-    "ANGLE_FIGURES", "DISTAL", "EXPORTS", "ONSET_MIN_PEAK", "ONSET_MUSCLES", "PAPER",
+    "ANGLE_FIGURES", "DISTAL", "EXPORTS", "ONSET_MIN_PEAK", "ONSET_MUSCLES", "ONSET_TIE_S", "PAPER",
     "PROXIMAL", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue", "SpringEvent",
     "comparison_rows", "export_texts", "grf_labels", "jsonable", "jump_metrics",
     "keep_extremes", "onset_time", "read_storage",

@@ -15,16 +15,27 @@ from msk_services.results.paper import DISTAL, ONSET_MUSCLES, PROXIMAL
 ONSET_MIN_PEAK = 0.1
 """A muscle whose excitation never reaches this is never "on"."""
 
+ONSET_TIE_S = 1e-3
+"""Onsets closer than this are a tie, not an order (docs/decisions/0026): the solve's
+trajectory is recorded every 1 ms, and no EMG resolves less."""
+
 
 def onset_time(time: np.ndarray, u: np.ndarray, fraction: float = 0.5,
                min_peak: float = ONSET_MIN_PEAK) -> float | None:
-    """First time (s, as in ``time``) at which ``u`` exceeds ``fraction`` of its maximum
-    (``time[0]`` if it starts there); None when ``u`` never reaches ``min_peak``."""
+    """The time (s, as in ``time``) at which ``u`` first rises above ``fraction`` of its
+    maximum, interpolated linearly between the two frames around the crossing (exact for
+    the piecewise-linear controls when their nodes fall on frames); ``time[0]`` if it
+    starts above; None when ``u`` never reaches ``min_peak``."""
     peak = float(np.max(u))
     if peak < min_peak:
         return None
-    idx = int(np.argmax(u > fraction * peak))
-    return float(time[idx])
+    level = fraction * peak
+    idx = int(np.argmax(u > level))
+    if idx == 0:
+        return float(time[0])
+    u0, u1 = float(u[idx - 1]), float(u[idx])  # u0 <= level < u1
+    t0, t1 = float(time[idx - 1]), float(time[idx])
+    return t0 + (level - u0) / (u1 - u0) * (t1 - t0)
 
 
 def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
@@ -72,9 +83,10 @@ def _onsets(model: JumpModel, traj: Trajectory, fraction: float) -> dict[str, An
     out["onset_GMAX_s"] = onsets["GMAX"]
     prox = [onsets[m] for m in PROXIMAL]
     dist = [math.inf if onsets[m] is None else onsets[m] for m in DISTAL]
-    out["proximal_to_distal"] = bool(
-        all(p is not None for p in prox)
-        and max(p for p in prox if p is not None) < min(d for d in dist if d is not None))
+    gap = (min(d for d in dist if d is not None) - max(p for p in prox if p is not None)
+           if all(p is not None for p in prox) else -math.inf)
+    out["onset_gap_s"] = gap if math.isfinite(gap) else None
+    out["proximal_to_distal"] = bool(gap >= ONSET_TIE_S)
     return out
 
 
@@ -92,9 +104,11 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     extension > 0).
     Also ``onset_<M>_s`` for ``ONSET_MUSCLES`` (right-side excitation, s from the start,
     see :func:`onset_time`; None for a muscle never above ``ONSET_MIN_PEAK``),
-    ``onset_GMAX_s`` (earlier of GMAXL/GMAXM), ``proximal_to_distal`` (every one of
-    ``PROXIMAL`` has an onset strictly before each of ``DISTAL``; a distal muscle that never
-    turns on counts as later), and context: ``status``, ``t_final_s``,
+    ``onset_GMAX_s`` (earlier of GMAXL/GMAXM), ``onset_gap_s`` (the earliest onset of
+    ``DISTAL`` less the latest of ``PROXIMAL``; None when a proximal muscle never turns on
+    or no distal one does), ``proximal_to_distal`` (that gap is at least ``ONSET_TIE_S``:
+    closer onsets are a tie; a distal muscle that never turns on counts as later), and
+    context: ``status``, ``t_final_s``,
     ``standing_com_height_m``, ``liftoff_com_height_m``, ``peak_foreaft_signed_n``,
     ``penalty_integral``, ``mass_kg``, ``<coord>_liftoff_deg`` for the right hip
     flexion, knee and ankle angles, and renewed contact: ``relanded``, ``reland_time_s``,

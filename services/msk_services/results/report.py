@@ -18,6 +18,7 @@ from msk_model.posture import standing_com_height
 from msk_model.simulate import SimResult, Trajectory
 from msk_services.results import figures
 from msk_services.results.contact import spring_events
+from msk_services.results.metrics import ONSET_TIE_S
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISPLAY,
@@ -138,12 +139,21 @@ def _comparison_tables(metrics: Mapping[str, Any], t0: float) -> list[str]:
                            PAPER_ONSET.get(m, "beginning")])
     onsets = _table(["Muscle (right)", "Onset (s from start)", "Onset (s from lift-off)",
                      "Paper's model (Figure 9)"], onset_rows)
-    p2d = bool(metrics.get("proximal_to_distal", False))
     return ["<h2>Comparison with the paper (Results, Table V)</h2>", comp,
             "<h3>Table V: jump height</h3>", table_v,
             "<h3>Muscle onsets (excitation first above half its maximum)</h3>", onsets,
             f"<p>Proximal-to-distal sequence (ERCSPN, GMAX, ADM, VAS before SOL and GAS): "
-            f"<b>{'yes' if p2d else 'no'}</b>.</p>"]
+            f"<b>{_order_text(metrics)}</b>.</p>"]
+
+
+def _order_text(metrics: Mapping[str, Any]) -> str:
+    """yes / no, with the gap between the last proximal and the first distal onset."""
+    gap = metrics.get("onset_gap_s")
+    if bool(metrics.get("proximal_to_distal", False)):
+        return "yes" if gap is None else f"yes, {1e3 * gap:.1f} ms apart"
+    if gap is not None and abs(gap) < ONSET_TIE_S:
+        return f"no: a tie ({1e3 * gap:.2f} ms apart, under {1e3 * ONSET_TIE_S:.0f} ms)"
+    return "no" if gap is None else f"no ({1e3 * gap:.1f} ms)"
 
 
 def contact_text(model: JumpModel, traj: Trajectory, t0: float) -> str:
