@@ -81,10 +81,9 @@ def _onsets(model: JumpModel, traj: Trajectory, fraction: float) -> dict[str, An
     gmax = [t for t in (onsets["GMAXL"], onsets["GMAXM"]) if t is not None]
     onsets["GMAX"] = min(gmax) if gmax else None
     out["onset_GMAX_s"] = onsets["GMAX"]
-    prox = [onsets[m] for m in PROXIMAL]
-    dist = [math.inf if onsets[m] is None else onsets[m] for m in DISTAL]
-    gap = (min(d for d in dist if d is not None) - max(p for p in prox if p is not None)
-           if all(p is not None for p in prox) else -math.inf)
+    prox = [t for t in (onsets[m] for m in PROXIMAL) if t is not None]
+    dist = [math.inf if t is None else t for t in (onsets[m] for m in DISTAL)]
+    gap = min(dist) - max(prox) if len(prox) == len(PROXIMAL) else -math.inf
     out["onset_gap_s"] = gap if math.isfinite(gap) else None
     out["proximal_to_distal"] = bool(gap >= ONSET_TIE_S)
     return out
