@@ -52,7 +52,9 @@ def test_renewed_contact_cannot_raise_the_score(model: JumpModel, jumps: dict) -
     traj = jumps["slam"]
     k = int(np.searchsorted(traj.time, slam.liftoff_time))
     at_liftoff = traj.com[k, 1] + max(traj.com_vel[k, 1], 0.0) ** 2 / (2 * G)
-    assert slam.score_height() <= objective.ballistic_height(slam.com_y, slam.com_vy)
+    # S holds what ground force added after the feet began to leave, and the step's own
+    # drift of H, which can be of either sign by a few um (0021): never more than that
+    assert slam.score_height() <= objective.ballistic_height(slam.com_y, slam.com_vy) + 2e-5
     assert slam.score_height() == pytest.approx(at_liftoff, abs=5e-4)
     assert slam.score_height() == pytest.approx(plain.score_height(), abs=1e-5)
     # the recorded flight did take the strike's impulse: the COM rose faster after it
@@ -65,8 +67,9 @@ def test_the_score_is_eq_10_at_the_clear_instant(model: JumpModel, jumps: dict) 
     assert r.clear_time is not None and r.liftoff_time is not None
     assert r.score_height() == pytest.approx(
         r.com_y + max(r.com_vy, 0.0) ** 2 / (2 * G) - r.discounted, abs=1e-12)
-    # between lift-off (total force < 1 N) and the clear instant almost nothing is pushed
-    assert 0.0 <= r.discounted < 1e-5
+    # between lift-off (total force < 1 N) and the clear instant almost nothing is pushed,
+    # and the step's drift of H there is a few um of either sign (0021)
+    assert abs(r.discounted) < 1e-5
     assert r.score_height() - standing_com_height(model) > 0.1
 
 

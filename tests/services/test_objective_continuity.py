@@ -74,3 +74,24 @@ def test_continuous_from_the_initial_guess(name: str) -> None:
 def test_continuous_from_the_optimum(name: str) -> None:
     spec = variant(name)
     assert_explained_by_the_step(changes(spec, optimum(JumpProblem(spec)), seed=2))
+
+
+def test_a_shift_of_the_freeze_step_does_not_move_the_score() -> None:
+    """The score freezes at a discrete step (the feet have cleared, w = 0), and the
+    semi-implicit step lets H = y + vy^2/2g drift by a few um a step in flight. A fine scan
+    of one excitation across a one-step shift of the freeze must show no jump there: under
+    the former discount (ground force only) it jumped by 10.7 um at this very shift, a
+    slope of 0.01 to a forward difference of 1e-3 (docs/decisions/0021-objective.md)."""
+    spec = variant("paper")
+    problem = JumpProblem(spec)
+    x = optimum(problem)
+    i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.61)
+    assert 0.05 < x[i] < 0.95
+    s = np.linspace(-0.02, 0.02, 81)
+    xs = np.array([x + v * np.eye(x.size)[i] for v in s])
+    evs = LocalEvaluator(2).evaluate(spec, Batch(xs))
+    f = np.array([e.outcome.objective for e in evs])
+    steps = np.array([e.outcome.steps for e in evs])
+    assert len(set(steps.tolist())) > 1, "the scan no longer crosses a freeze-step shift"
+    second = np.abs(f[2:] - 2.0 * f[1:-1] + f[:-2])
+    assert second.max() < 1e-6, (second.max(), np.flatnonzero(np.diff(steps)))

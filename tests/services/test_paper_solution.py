@@ -45,9 +45,7 @@ def test_the_replay_reproduces_the_solve(replayed: dict[str, Any]) -> None:
 @pytest.mark.parametrize(("key", "lo", "hi"), [
     ("jump_height_m", 0.369 - 0.015, 0.369 + 0.015),  # the paper's model, 36.9 cm
     ("peak_vgrf_n", 1500.0, 2100.0),  # subjects (Results)
-    pytest.param("peak_foreaft_n", 120.0, 270.0, marks=pytest.mark.xfail(
-        strict=True, reason="273 N, 3 N above the subjects' range and the paper model's 270 N "
-        "(docs/results.md): eq. 10 does not see the horizontal")),  # subjects
+    ("peak_foreaft_n", 120.0, 270.0),  # subjects (Results); 268.9 N, 1.1 N inside
     ("liftoff_vcom_mps", 2.0, 2.5),  # subjects, Table V
     ("peak_acom_mps2", 15.0, 19.0),  # subjects, Table V
     ("back_extension_deg", 10.0, 30.0),  # subjects (Figure 12)

@@ -134,11 +134,11 @@ def test_metrics_are_the_hand_checked_numbers(model: JumpModel, run: Any) -> Non
     assert traj.result.status == SimStatus.LIFTOFF
     r = traj.result
     assert r.com_vy > 0 and r.clear_time is not None
-    # the score is eq. 10 at the instant the feet cleared, less the (tiny) ground impulse
-    # that came after lift-off
+    # the score is eq. 10 at the instant the feet cleared, less the (tiny) change of eq. 10
+    # after lift-off: ground impulse and the step's drift (0021)
     assert m["jump_height_m"] == pytest.approx(
         r.com_y + r.com_vy**2 / (2 * G) - r.discounted - standing, abs=1e-12)
-    assert 0.0 <= r.discounted < 1e-4
+    assert abs(r.discounted) < 1e-4
     # this weak jump's toes touch the ground again after the feet cleared: reported, and
     # it may only have raised the apex above the score, never the score itself
     assert r.relanded and m["relanded"] and m["reland_time_s"] == r.reland_time

@@ -76,9 +76,12 @@
  * F_lo = the clear force (MSK_C_CLEAR_FY, below F_hi), is 1 during the push-off and
  * falls to 0 as the feet clear.
  * Ground force counts toward the score only with weight w: the score is
- * H(t) - S(t), H = y + max(vy, 0)^2 / 2g, S = int (1 - w) max(vy, 0) Fy / (m g) dt,
- * frozen at the first instant w = 0 ("clear"). Since dH/dt = vy Fy / (m g) for vy > 0,
- * no force after the feet clear can raise it, and it is continuous in the controls. */
+ * H(t) - S(t), H = y + max(vy, 0)^2 / 2g, S = sum over the steps since the feet began to
+ * leave of (1 - w) dH, w taken at each step's start, frozen at the first instant w = 0
+ * ("clear"). Since dH/dt = vy Fy / (m g) for vy > 0, no force after the feet clear can
+ * raise it; and since dH is taken whole (ground work and the integrator's drift of H
+ * alike), the step at which the freeze is detected cannot change it: it is continuous in
+ * the controls. */
 
 #define MSK_MAX_NV 64
 
@@ -102,7 +105,7 @@ typedef struct {
   double penalty_integral; /* integral of w times the summed squared ligament torques */
   double peak_fy;       /* peak of w times the total vertical ground force: the push-off */
   double height;        /* the score: H - S at the clear instant (or at t_final), m */
-  double discounted;    /* S there: the post-lift-off ground force that did not count, m */
+  double discounted;    /* S there: the change of H after the feet began to leave that did not count, m */
   double t_clear;       /* the clear instant (w reached 0); -1 if never */
   int relanded;         /* 1 if the feet bore load again after the clear instant */
   double t_reland;      /* first instant of that renewed contact; -1 */

@@ -23,9 +23,10 @@ typedef struct {
   const msk_options* opt;
   int nmus, mus0, nstate, recsize, nv, isave;
   double dt, fy_liftoff;
-  /* the score: weight w of the ground force from E_min, the penalty S of eq. 10 */
-  double g, mass, f_hi, f_lo, log_span, emin, S;
-  int lifted, scored;
+  /* the score: weight w from E_min; S, the change of eq. 10 the score leaves out (each
+   * step's change weighted by 1 - w of its start, from the first step the feet leave) */
+  double g, mass, f_hi, f_lo, log_span, emin, S, h_prev, w_prev;
+  int lifted, scored, leaving;
   /* the oscillation detector */
   double prev_v[MSK_MAX_NV], prev_dv[MSK_MAX_NV];
   int flips[MSK_MAX_NV], persist[MSK_MAX_NV];
@@ -117,7 +118,8 @@ static void rollout_start(const mjModel* m, mjData* d, const double* state0, dou
   r->log_span = log(r->f_hi / r->f_lo);
   r->emin = INFINITY;
   r->S = 0.0;
-  r->lifted = r->scored = 0;
+  r->lifted = r->scored = r->leaving = 0;
+  r->h_prev = r->w_prev = 0.0;
   res->t_clear = -1.0;
   res->t_reland = -1.0;
 }
@@ -154,6 +156,20 @@ static void save_state(const mjModel* m, const mjData* d, rollout* r, double* sa
   memcpy(row + MSK_SAVE_EXTRA + m->nq + m->nv, d->act, sizeof(double) * m->na);
   r->isave++;
   res->nsaved = r->isave;
+}
+
+/* While the feet leave, the score takes each step's change of eq. 10 with the weight w
+ * at the step's start, whatever made it: ground force, or the semi-implicit step's own
+ * drift of y + vy^2/2g (a few um a step while the legs still swing after lift-off). So
+ * once w = 0 the score no longer moves, and the step at which the freeze is detected
+ * cannot change it (0021). */
+static void leaving_step(const mjData* d, rollout* r, double w, double vy) {
+  double up = vy > 0.0 ? vy : 0.0;
+  double h = d->subtree_com[4] + up * up / (2.0 * r->g);
+  if (r->leaving) r->S += (1.0 - r->w_prev) * (h - r->h_prev);
+  r->leaving = 1;
+  r->h_prev = h;
+  r->w_prev = w;
 }
 
 /* The score freezes when the feet have cleared (w = 0), or at an apex reached while they
@@ -266,11 +282,10 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
       r.lifted = 1;
       res->t_liftoff = d->time;
     }
+    if (!r.scored && flight) leaving_step(d, &r, w, vy);
     if (freeze_score(d, &r, res, w, vy, flight, ending) || ending) break;
-    if (!r.scored) { /* eq. 11's integrand and the discounted ground force, weighted */
+    if (!r.scored) /* eq. 11's integrand, weighted */
       res->penalty_integral += w * d->userdata[MSK_U_LIGSQ] * r.dt;
-      if (flight && vy > 0.0) r.S += (1.0 - w) * vy * fy / (r.mass * r.g) * r.dt;
-    }
     mj_step2(m, d);
     if (diverged(m, d, &r, res, step)) break;
   }
