@@ -25,7 +25,7 @@ typedef struct {
   double dt, fy_liftoff;
   /* the score: weight w from E_min; S, the change of eq. 10 the score leaves out (each
    * step's change weighted by 1 - w of its start, from the first step the feet leave) */
-  double g, mass, f_hi, f_lo, log_span, emin, S, h_prev, w_prev;
+  double g, f_hi, f_lo, log_span, emin, S, h_prev, w_prev;
   int lifted, scored, leaving;
   /* the oscillation detector */
   double prev_v[MSK_MAX_NV], prev_dv[MSK_MAX_NV];
@@ -111,7 +111,6 @@ static void rollout_start(const mjModel* m, mjData* d, const double* state0, dou
   }
 
   r->g = -m->opt.gravity[1];
-  r->mass = m->body_subtreemass[1];
   r->f_hi = r->fy_liftoff;
   r->f_lo = c[MSK_C_CLEAR_FY];
   if (!(r->f_lo > 0.0 && r->f_lo < r->f_hi)) r->f_lo = 0.5 * r->f_hi;
