@@ -79,13 +79,14 @@ def test_continuous_from_the_optimum(name: str) -> None:
 def test_a_shift_of_the_freeze_step_does_not_move_the_score() -> None:
     """The score freezes at a discrete step (the feet have cleared, w = 0), and the
     semi-implicit step lets H = y + vy^2/2g drift by a few um a step in flight. A fine scan
-    of one excitation across a one-step shift of the freeze must show no jump there: under
-    the former discount (ground force only) it jumped by 10.7 um at this very shift, a
-    slope of 0.01 to a forward difference of 1e-3 (docs/decisions/0021-objective.md)."""
+    of one excitation across a one-step shift of the freeze must show no jump there: on the
+    committed optimum of 2026-12-17 this scan crosses the shift from step 1351 to 1352, where
+    the former discount (ground force only) jumped by 11.3 um (now 0.04 um), a slope of 0.01
+    to a forward difference of 1e-3 (docs/decisions/0021-objective.md)."""
     spec = variant("paper")
     problem = JumpProblem(spec)
     x = optimum(problem)
-    i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.61)
+    i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.097)
     assert 0.05 < x[i] < 0.95
     s = np.linspace(-0.02, 0.02, 81)
     xs = np.array([x + v * np.eye(x.size)[i] for v in s])
