@@ -90,7 +90,7 @@ class SimResult:
     penalty_integral: float  # eq. 11's integral, ligament torques weighted as the score's w
     peak_vgrf: float  # peak vertical ground force of the push-off
     height: float = 0.0  # the score: eq. 10 less the ground force after lift-off (below)
-    discounted: float = 0.0  # m of eq. 10 that ground force after lift-off would have added
+    discounted: float = 0.0  # m: eq. 10's change after the feet began to leave that did not count
     clear_time: float | None = None  # when the feet cleared the ground and the score froze
     relanded: bool = False  # the feet bore load again after they cleared
     reland_time: float | None = None

@@ -88,8 +88,8 @@ def test_a_shift_of_the_freeze_step_does_not_move_the_score() -> None:
     x = optimum(problem)
     i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.097)
     assert 0.05 < x[i] < 0.95
-    s = np.linspace(-0.02, 0.02, 81)
-    xs = np.array([x + v * np.eye(x.size)[i] for v in s])
+    xs = np.tile(x, (81, 1))
+    xs[:, i] += np.linspace(-0.02, 0.02, 81)
     evs = LocalEvaluator(2).evaluate(spec, Batch(xs))
     f = np.array([e.outcome.objective for e in evs])
     steps = np.array([e.outcome.steps for e in evs])

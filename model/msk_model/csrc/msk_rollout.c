@@ -157,14 +157,19 @@ static void save_state(const mjModel* m, const mjData* d, rollout* r, double* sa
   res->nsaved = r->isave;
 }
 
+/* eq. 10: y + max(vy, 0)^2 / 2g of the whole body's centre of mass */
+static double eq10_height(const mjData* d, const rollout* r, double vy) {
+  double up = vy > 0.0 ? vy : 0.0;
+  return d->subtree_com[4] + up * up / (2.0 * r->g); /* body 1's subtree: the whole body */
+}
+
 /* While the feet leave, the score takes each step's change of eq. 10 with the weight w
  * at the step's start, whatever made it: ground force, or the semi-implicit step's own
  * drift of y + vy^2/2g (a few um a step while the legs still swing after lift-off). So
  * once w = 0 the score no longer moves, and the step at which the freeze is detected
  * cannot change it (0021). */
 static void leaving_step(const mjData* d, rollout* r, double w, double vy) {
-  double up = vy > 0.0 ? vy : 0.0;
-  double h = d->subtree_com[4] + up * up / (2.0 * r->g);
+  double h = eq10_height(d, r, vy);
   if (r->leaving) r->S += (1.0 - r->w_prev) * (h - r->h_prev);
   r->leaving = 1;
   r->h_prev = h;
@@ -180,8 +185,7 @@ static int freeze_score(const mjData* d, rollout* r, msk_result* res, double w, 
   r->scored = 1;
   res->com_y = d->subtree_com[4];
   res->com_vy = vy;
-  double up = vy > 0.0 ? vy : 0.0;
-  res->height = res->com_y + up * up / (2.0 * r->g) - r->S; /* eq. 10, less S */
+  res->height = eq10_height(d, r, vy) - r->S; /* eq. 10, less S */
   res->discounted = r->S;
   if (w <= 0.0 || (flight && vy <= 0.0)) {
     res->t_clear = d->time;

@@ -112,8 +112,8 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     ``penalty_integral``, ``mass_kg``, ``<coord>_liftoff_deg`` for the right hip
     flexion, knee and ankle angles, and renewed contact: ``relanded``, ``reland_time_s``,
     ``reland_peak_vgrf_n`` (None unless the feet bore load again after they cleared),
-    ``clear_time_s`` and ``discounted_m`` (eq. 10 that ground force after lift-off would
-    have added).
+    ``clear_time_s`` and ``discounted_m`` (eq. 10's change after the feet began to leave
+    that the score did not count: ground force and the step's drift, either sign).
     """
     k = objective.liftoff_frame(traj)
     out = _paper_values(model, traj, standing_com_height, k)
