@@ -11,6 +11,7 @@ measure against each parameter).
 from __future__ import annotations
 
 import csv
+import json
 import logging
 import re
 import sys
@@ -44,7 +45,7 @@ def write_comparison(out: Path, table: dict[str, Any]) -> None:
     with open(out / "comparison.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["position"])
         writer.writeheader()
-        writer.writerows(rows)
+        writer.writerows([{k: _cell(v) for k, v in r.items()} for r in rows])
     measures = ["jump_height_m", "liftoff_time_s"]
     params = table["parameters"] or ["position"]
     fig, axes = plt.subplots(len(measures), len(params), squeeze=False,
@@ -107,11 +108,18 @@ def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | 
     view = study_view(store, studies.get(study.id))
     write_comparison(out, comparison(view))
     for v in view["variants"]:
+        t = v["liftoff_time_s"]
         print(f"{v['position']:3d} {v['status']:16s} jump {_cm(v['jump_height_m'])} "
-              f"lift-off {v['liftoff_time_s']} s  {v['overrides']}")
+              f"lift-off {'  -  ' if t is None else f'{t:.3f}'} s  "
+              f"{json.dumps(v['overrides'])}")
     print(f"msk: study {view['status']}; {out / 'comparison.csv'}, "
           f"{out / 'comparison.png'}", file=sys.stderr)
     return 0 if view["status"] == "finished" else 4
+
+
+def _cell(value: Any) -> Any:
+    """A CSV cell: lists and objects (an ``excitation_bounds`` override) as JSON."""
+    return json.dumps(value) if isinstance(value, list | dict) else value
 
 
 def _cm(height: float | None) -> str:

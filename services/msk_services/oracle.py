@@ -52,6 +52,7 @@ class JumpOracle:
 
     def __post_init__(self) -> None:
         self.problem = problem_for(self.spec)
+        self.lb, self.ub = self.spec.bounds()
 
     @property
     def n(self) -> int:
@@ -100,7 +101,8 @@ class JumpOracle:
 
     def _perturbations(self, x: np.ndarray, nominal: Evaluation, h: float
                        ) -> tuple[list[int], list[float], Batch | None]:
-        """The unknowns to perturb (those the nominal run can feel), their signed steps,
+        """The unknowns to perturb (those the nominal run can feel and the bounds let move),
+        their signed steps (inside the bounds),
         and the batch of perturbed runs, each from the nominal state saved at the node
         before its own (None when there is nothing to run)."""
         saved = nominal.saved_states if nominal.saved_states is not None else np.zeros((0, 1))
@@ -117,7 +119,12 @@ class JumpOracle:
                     continue  # the nominal run ended before node k-1: no effect at all
                 # states are saved only during the push-off: start from the last one
                 s = saved.shape[0] - 1
-            step = h if x[i] + h <= 1.0 else -h
+            lo, hi = self.lb[i], self.ub[i]
+            if hi <= lo:
+                continue  # fixed by its excitation bounds: no step can move it
+            # a probe stays inside the bounds (for [0, 1]: +h, else -h)
+            step = h if x[i] + h <= hi else -h if x[i] - h >= lo else \
+                (hi - x[i] if hi - x[i] >= x[i] - lo else lo - x[i])
             xi = x.copy()
             xi[i] += step
             rows.append(i)

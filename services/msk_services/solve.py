@@ -112,12 +112,11 @@ def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path | None = None, *
     elif resume:
         raise RunDirError("resume needs the run directory")
     oracle = JumpOracle(spec, evaluator)
-    n = oracle.n
     options = sqp_options(spec, max_iterations)
-    x0 = oracle.problem.initial_guess()
+    lb, ub = spec.bounds()
+    x0 = np.clip(oracle.problem.initial_guess(), lb, ub)
     callback = _progress_callback(oracle, outdir, options.max_iterations, on_progress)
-    result = minimize(oracle, x0, np.zeros(n), np.ones(n), options, state=state,
-                      callback=callback)
+    result = minimize(oracle, x0, lb, ub, options, state=state, callback=callback)
     return JumpSolution(spec=spec, problem=oracle.problem, optimization=result,
                         sims=oracle.sims, wall_s=time.perf_counter() - t0)
 

@@ -174,6 +174,37 @@ class Constraint(_Strict):
         return self
 
 
+class ExcitationBound(_Strict):
+    """Bounds on one actuator's excitation at the control nodes from ``from_s`` to
+    ``to_s`` (inclusive): a what-if on timing ("GAS may not turn on before 60 ms").
+
+    ``muscle`` is a Table III name (both sides), or for a problem that is not symmetric
+    also one side's (``GAS_r``). Bounds on the same node and muscle intersect."""
+
+    muscle: str = Field(min_length=1, max_length=16)
+    from_s: float = Field(0.0, ge=0.0, le=10.0, description="first node time it bounds, s")
+    to_s: float = Field(ge=0.0, le=10.0, description="last node time it bounds, s")
+    lower: float = Field(0.0, ge=0.0, le=1.0, description="least excitation there")
+    upper: float = Field(1.0, ge=0.0, le=1.0, description="greatest excitation there")
+
+    @field_validator("muscle")
+    @classmethod
+    def _known_muscle(cls, v: str) -> str:
+        base = v[:-2] if v[-2:] in ("_r", "_l") else v
+        if base not in ACTUATORS:
+            raise ValueError(f"unknown muscle {v!r}; use one of {', '.join(ACTUATORS)}, "
+                             f"or one side of one (GAS_r, GAS_l)")
+        return v
+
+    @model_validator(mode="after")
+    def _ordered(self) -> ExcitationBound:
+        if self.from_s > self.to_s:
+            raise ValueError(f"from_s ({self.from_s}) is after to_s ({self.to_s})")
+        if self.lower > self.upper:
+            raise ValueError(f"lower ({self.lower}) is above upper ({self.upper})")
+        return self
+
+
 class ProblemSpec(_Strict):
     """The paper's problem by default: 16 nodes, symmetric, 432 unknowns, eqs. 10-11."""
 
@@ -187,6 +218,9 @@ class ProblemSpec(_Strict):
     optimizer: OptimizerSpec = Field(default_factory=OptimizerSpec)
     initial_guess: InitialGuess = Field(default_factory=InitialGuess)
     constraints: list[Constraint] = Field(default_factory=list, max_length=16)
+    excitation_bounds: list[ExcitationBound] = Field(
+        default_factory=list, max_length=64,
+        description="bounds on excitations at the nodes within a time window (default [0, 1])")
 
     @field_validator("name")
     @classmethod
@@ -201,6 +235,7 @@ class ProblemSpec(_Strict):
                 raise ValueError(
                     f"initial_guess.values must have shape ({self.nodes}, "
                     f"{self.muscles_per_node}), got {a.shape}")
+        self.bounds()  # every window holds a node, every bound names a column
         return self
 
     @property
@@ -214,9 +249,41 @@ class ProblemSpec(_Strict):
     def node_times(self) -> np.ndarray:
         return np.arange(self.nodes, dtype=np.float64) * self.node_spacing_s
 
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds (n,) of the unknowns: [0, 1] narrowed by
+        ``excitation_bounds``; ValueError naming the bound for one that reaches no node,
+        names a side of a symmetric problem, or leaves a node no room."""
+        lb, ub = np.zeros(self.n_unknowns), np.ones(self.n_unknowns)
+        times = self.node_times()
+        m = self.muscles_per_node
+        for i, b in enumerate(self.excitation_bounds):
+            where = f"excitation_bounds[{i}]"
+            nodes = np.flatnonzero((times >= b.from_s - 1e-9) & (times <= b.to_s + 1e-9))
+            if nodes.size == 0:
+                raise ValueError(f"{where}: no control node from {b.from_s:g} to {b.to_s:g} s "
+                                 f"(nodes every {self.node_spacing_s:g} s from 0 to "
+                                 f"{times[-1]:g} s)")
+            sided = b.muscle[-2:] in ("_r", "_l")
+            if sided and self.symmetric:
+                raise ValueError(f"{where}: {b.muscle!r} names one side of a symmetric "
+                                 f"problem; name the muscle ({b.muscle[:-2]!r})")
+            j = ACTUATORS.index(b.muscle[:-2] if sided else b.muscle)
+            cols = [j] if self.symmetric or b.muscle.endswith("_r") else \
+                [27 + j] if sided else [j, 27 + j]
+            for k in nodes:
+                for col in cols:
+                    lb[k * m + col] = max(lb[k * m + col], b.lower)
+                    ub[k * m + col] = min(ub[k * m + col], b.upper)
+                    if lb[k * m + col] > ub[k * m + col]:
+                        raise ValueError(f"{where}: leaves {b.muscle} at {times[k]:g} s "
+                                         f"no room between the bounds on it")
+        return lb, ub
+
     def key(self) -> str:
-        """A hash of everything that changes a simulation (not the optimizer)."""
-        data = self.model_dump(mode="json", exclude={"optimizer", "name", "initial_guess"})
+        """A hash of everything that changes a simulation (not the optimizer, the start or
+        the bounds)."""
+        data = self.model_dump(mode="json", exclude={"optimizer", "name", "initial_guess",
+                                                      "excitation_bounds"})
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
 
 

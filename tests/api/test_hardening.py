@@ -34,7 +34,9 @@ FLOAT_FIELDS: list[tuple[str, ...]] = [
     ("optimizer", "fd_step"), ("optimizer", "fd_min_step"), ("optimizer", "trust_radius"),
     ("optimizer", "max_trust_radius"), ("initial_guess", "value"),
     ("initial_guess", "values", 0, 0), ("constraints", 0, "lower"),
-    ("constraints", 0, "upper"),
+    ("constraints", 0, "upper"), ("excitation_bounds", 0, "from_s"),
+    ("excitation_bounds", 0, "to_s"), ("excitation_bounds", 0, "lower"),
+    ("excitation_bounds", 0, "upper"),
 ]
 
 
@@ -45,6 +47,9 @@ def with_value(path: tuple[str | int, ...], value: Any) -> dict[str, Any]:
         spec["initial_guess"] = {"kind": "values", "values": [[0.5] * 27] * 2}
     if path[0] == "constraints":
         spec["constraints"] = [{"quantity": "liftoff_time_s", "lower": 0.1, "upper": 0.5}]
+    if path[0] == "excitation_bounds":
+        spec["excitation_bounds"] = [{"muscle": "GAS", "from_s": 0.0, "to_s": 0.15,
+                                      "lower": 0.0, "upper": 0.5}]
     node: Any = spec
     for key in path[:-1]:
         node = node[key] if isinstance(key, int) else node.setdefault(key, {})

@@ -1,7 +1,7 @@
 """``msk study``: a warm-started 2-variant study solved from the command line writes one
 folder per variant (and the base job's), comparison.csv and comparison.png; run again on
 the same directory it finds the study done; a bad variant is a one-line error naming
-the variant and the field. The shipped rise-time study validates."""
+the variant and the field. The shipped rise-time and GAS-onset studies validate."""
 
 from __future__ import annotations
 
@@ -9,10 +9,11 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from msk_cli.main import main
-from msk_cli.study_run import load_study
+from msk_cli.study_run import load_study, write_comparison
 from msk_services.spec import load_spec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.studies.store import StudyStore
@@ -36,6 +37,26 @@ def test_the_rise_time_example_is_the_papers_problem_at_four_rise_times() -> Non
     assert study.base.initial_guess.values == [[float(r[c]) for c in right] for r in rows]
     assert [v.spec.model.tau_rise_s for v in study.expand()] == [0.022, 0.030, 0.040, 0.050]
     assert study.warm_start is True
+
+
+def test_the_gas_onset_example_bounds_gas_from_the_start(tmp_path: Path) -> None:
+    """Same base as the rise study; each variant keeps GAS at 0 up to a later node, and
+    its bounds reach the comparison table as JSON."""
+    study = load_study(ROOT / "examples" / "study-gas-onset.json")
+    rise = load_study(ROOT / "examples" / "study-activation-rise.json")
+    assert study.base == rise.base and study.warm_start is True
+    gas = 7  # Table III order
+    for variant, last in zip(study.expand(), (3, 4, 5), strict=True):
+        ub = variant.spec.bounds()[1].reshape(16, 27)
+        assert [int(k) for k in (ub[:, gas] == 0).nonzero()[0]] == list(range(last + 1))
+        assert np.count_nonzero(ub < 1) == last + 1
+    write_comparison(tmp_path, {"name": "gas", "parameters": ["excitation_bounds"],
+                                "series": {}, "rows": [
+        {"position": 0, "excitation_bounds": study.overrides()[0]["excitation_bounds"],
+         "jump_height_m": 0.35, "liftoff_time_s": 0.26}]})
+    with open(tmp_path / "comparison.csv") as f:
+        cell = next(csv.DictReader(f))["excitation_bounds"]
+    assert json.loads(cell) == [{"muscle": "GAS", "from_s": 0.0, "to_s": 0.06, "upper": 0.0}]
 
 
 def test_a_bad_variant_is_one_line_naming_it(tmp_path: Path,

@@ -75,6 +75,34 @@ def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
 
 
 @pytest.mark.slow
+def test_a_solve_keeps_its_excitation_bounds(small_spec: ProblemSpec,
+                                            evaluator: LocalEvaluator) -> None:
+    """The start is clipped into the bounds and every iterate stays inside them, while
+    the solve still optimizes (two accepted steps that raise the jump)."""
+    spec = small_spec.model_validate({**small_spec.model_dump(), "excitation_bounds": [
+        {"muscle": "GAS", "to_s": 0.08, "upper": 0.0},
+        {"muscle": "VAS", "from_s": 0.08, "to_s": 0.24, "lower": 0.7}]})
+    lb, ub = spec.bounds()
+    iterates: list[np.ndarray] = []
+    result = solve(spec, evaluator,
+                   on_progress=lambda p: iterates.append(np.asarray(p.iterate)) and None)
+    assert result.iterations == 2 and len(iterates) == 2
+    for x in [*iterates, result.x]:
+        assert np.all(x >= lb) and np.all(x <= ub)
+    start = JumpOracle(spec, evaluator)
+    x0 = np.clip(start.problem.initial_guess(), lb, ub)
+    assert result.metrics["jump_height_m"] > start.evaluate(x0).outcome.jump_height_m + 1e-3
+    # the gradient's probes stay inside the bounds; an unknown they fix costs no run
+    rows, _steps, batch = start._perturbations(x0, start.evaluate(x0), 0.01)
+    assert batch is not None
+    assert np.all(batch.controls >= lb) and np.all(batch.controls <= ub)
+    fixed = np.flatnonzero(ub <= lb)
+    assert fixed.size == 2 and not set(fixed.tolist()) & set(rows)  # GAS at 0 and 0.08 s
+    vas = [k * 27 + 9 for k in (1, 2, 3)]
+    assert all(x0[i] >= 0.7 for i in vas)
+
+
+@pytest.mark.slow
 def test_resume_after_interruption_is_bit_for_bit(small_spec: ProblemSpec,
                                                   evaluator: LocalEvaluator,
                                                   tmp_path: Path) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from pydantic import ValidationError
 
@@ -49,6 +50,12 @@ def test_the_examples_are_valid() -> None:
     ({"initial_guess": {"kind": "values"}}, "initial_guess"),
     ({"constraints": [{"quantity": "peak_vgrf_n"}]}, "constraints.0"),
     ({"time_limit_s": 100}, "time_limit_s"),
+    ({"excitation_bounds": [{"muscle": "BICEPS", "to_s": 0.1}]}, "excitation_bounds.0.muscle"),
+    ({"excitation_bounds": [{"muscle": "GAS"}]}, "excitation_bounds.0.to_s"),
+    ({"excitation_bounds": [{"muscle": "GAS", "to_s": 0.1, "upper": 1.5}]},
+     "excitation_bounds.0.upper"),
+    ({"excitation_bounds": [{"muscle": "GAS", "from_s": 0.2, "to_s": 0.1}]},
+     "excitation_bounds.0"),
 ])
 def test_bad_specs_are_refused_naming_the_field(tmp_path: Path, patch: dict[str, object],
                                                 field: str) -> None:
@@ -60,6 +67,39 @@ def test_bad_specs_are_refused_naming_the_field(tmp_path: Path, patch: dict[str,
     path.write_text(json.dumps(patch))
     with pytest.raises(SpecError, match=field.split(".")[0]):
         load_spec(path)
+
+
+@pytest.mark.parametrize(("bounds", "message"), [
+    ([{"muscle": "GAS", "from_s": 0.01, "to_s": 0.015}],
+     r"excitation_bounds\[0\]: no control node from 0.01 to 0.015 s"),
+    ([{"muscle": "GAS_r", "to_s": 0.1}], r"excitation_bounds\[0\]: 'GAS_r' names one side"),
+    ([{"muscle": "GAS", "to_s": 0.1, "upper": 0.2},
+      {"muscle": "GAS", "from_s": 0.06, "to_s": 0.2, "lower": 0.5}],
+     r"excitation_bounds\[1\]: leaves GAS at 0.06 s no room"),
+])
+def test_bounds_that_cannot_hold_are_refused_naming_the_bound(
+        bounds: list[dict[str, object]], message: str) -> None:
+    with pytest.raises(ValidationError, match=message):
+        ProblemSpec.model_validate({"excitation_bounds": bounds})
+
+
+def test_excitation_bounds_narrow_the_nodes_of_their_window() -> None:
+    gas, vas = 7, 9  # Table III order
+    spec = ProblemSpec.model_validate({"excitation_bounds": [
+        {"muscle": "GAS", "to_s": 0.06, "upper": 0.0},
+        {"muscle": "VAS", "from_s": 0.1, "to_s": 0.3, "lower": 0.4, "upper": 0.9}]})
+    lb, ub = spec.bounds()
+    assert lb.shape == ub.shape == (432,)
+    nodes = np.arange(16)
+    assert np.all(ub.reshape(16, 27)[:, gas] == np.where(nodes <= 3, 0.0, 1.0))
+    assert np.all(lb.reshape(16, 27)[:, vas] == np.where(nodes >= 5, 0.4, 0.0))
+    assert np.all(ub.reshape(16, 27)[:, vas] == np.where(nodes >= 5, 0.9, 1.0))
+    assert np.count_nonzero(lb) == 11 and np.count_nonzero(ub < 1) == 15
+    assert spec.key() == ProblemSpec().key()  # bounds change no simulation
+    one_side = ProblemSpec.model_validate({"symmetric": False, "excitation_bounds": [
+        {"muscle": "GAS_l", "to_s": 0.0, "upper": 0.0},
+        {"muscle": "SOL", "to_s": 0.0, "upper": 0.0}]}).bounds()[1].reshape(16, 54)
+    assert [int(c) for c in np.flatnonzero(one_side[0] == 0)] == [6, 27 + 6, 27 + 7]
 
 
 def test_initial_values_must_fit_the_node_grid() -> None:

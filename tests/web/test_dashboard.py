@@ -146,9 +146,12 @@ def test_submit_from_form_and_watch_it_live(server: Server, page: Any) -> None:
 
 
 def test_cancel_and_resume_buttons(server: Server, page: Any) -> None:
-    """Cancel a job, resume it, cancel it again, from its page."""
-    job_id = server.submit("web-cancel")  # queued behind the shared jobs when they run
+    """Cancel a job, resume it, cancel it again, from its page; its header states the
+    spec's excitation bounds."""
+    job_id = server.submit("web-cancel", excitation_bounds=[  # queued behind shared jobs
+        {"muscle": "GAS", "from_s": 0.0, "to_s": 0.08, "upper": 0.0}])
     page.goto(f"{server.url}/#/jobs/{job_id}/progress")
+    page.get_by_text("excitation bounds GAS ≤ 0 at 0–0.08 s").wait_for()
     page.locator("#cancel-job").click()
     page.wait_for_function("document.querySelector('#job-status .badge').dataset.status"
                            " === 'cancelled'", timeout=120_000)

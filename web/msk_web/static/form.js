@@ -62,8 +62,8 @@ function buildForm(fs, view) {
       grid, h("div", { style: { marginTop: "14px" } }, fs.strength.field), d.formError,
       h("div", { class: "form-actions" }, d.submit, d.derived),
       h("p", { class: "muted", style: { fontSize: ".85rem", margin: "10px 0 0" } },
-        "Other options (penalty weight, optimizer tolerances, initial guess, constraints) are "
-        + "kept from the example.")));
+        "Other options (penalty weight, optimizer tolerances, initial guess, constraints, "
+        + "excitation bounds) are kept from the example.")));
   fs.dom = d;
   view.append(h("div", { class: "page-head" }, h("h1", {}, "New job")), d.form);
 }

@@ -23,9 +23,18 @@ export function specLine(job) {
   const m = s.model || {};
   const o = s.optimizer || {};
   const scale = Object.entries(m.strength_scale || {}).map(([k, v]) => `${k}×${v}`).join(", ");
+  const bounds = (s.excitation_bounds || []).map(boundText).join(", ");
   return `${s.nodes} nodes × ${s.node_spacing_s} s, ${s.symmetric ? "symmetric" : "asymmetric"}, `
     + `${job.n_unknowns} unknowns, τ rise ${m.tau_rise_s} s, τ fall ${m.tau_fall_s} s, `
-    + `budget ${o.max_iterations} iterations${scale ? `, strength ${scale}` : ""}`;
+    + `budget ${o.max_iterations} iterations${scale ? `, strength ${scale}` : ""}`
+    + `${bounds ? `, excitation bounds ${bounds}` : ""}`;
+}
+
+/** "GAS ≤ 0 at 0–0.06 s" for one of a spec's excitation_bounds. */
+function boundText(b) {
+  const lo = b.lower ?? 0, hi = b.upper ?? 1;
+  const range = lo > 0 && hi < 1 ? `in [${lo}, ${hi}]` : hi < 1 ? `≤ ${hi}` : lo > 0 ? `≥ ${lo}` : "free";
+  return `${b.muscle} ${range} at ${b.from_s ?? 0}–${b.to_s} s`;
 }
 
 /** A table cell: four significant figures, "–" for none. */
