@@ -159,12 +159,17 @@ class Worker(BaseModel):
     active_tasks: int
     busy: float = Field(ge=0.0, le=1.0)
     processed: int | None
+    numerics: str | None = Field(
+        None, description="fingerprint of the worker's floating point: workers that differ "
+                          "give valid but not bit-identical results (null: not yet known)")
 
 
 class WorkerList(BaseModel):
     mode: Literal["embedded", "distributed"]
     workers: list[Worker]
     error: str | None = None
+    numerics_agree: bool = Field(
+        True, description="false when two workers report different numerics fingerprints")
 
 
 class StatusList(BaseModel):

@@ -7,6 +7,7 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+from msk_model.fingerprint import numerics_fingerprint
 from msk_services.sqlstore import sqlite_url
 from tests.api.server import MSK, Server, follow, tiny_spec
 from tests.worker.harness import Cluster
@@ -28,6 +29,7 @@ def test_a_job_runs_on_celery_workers_behind_the_api(tmp_path: Path) -> None:
             assert workers["mode"] == "distributed" and workers["error"] is None
             (worker,) = workers["workers"]
             assert worker["kind"] == "celery" and worker["threads"] == 2
+            assert worker["numerics"] == numerics_fingerprint() and workers["numerics_agree"]
             assert worker["concurrency"] == 1
 
             job_id = c.post("/jobs", json=tiny_spec(1)).json()["id"]

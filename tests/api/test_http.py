@@ -6,10 +6,12 @@ error path (422 naming the field, 404, 409, 413, 429, 401)."""
 from __future__ import annotations
 
 import io
+import time
 
 import numpy as np
 import pytest
 
+from msk_model.fingerprint import numerics_fingerprint
 from msk_services.results import EXPORTS
 from tests.api.server import Server, events, follow, tiny_spec
 
@@ -180,6 +182,12 @@ def test_the_service_describes_itself(server: Server) -> None:
         assert names == ["paper-squat-jump", "quick"]
         workers = c.get("/workers").json()
         assert workers["mode"] == "embedded" and workers["workers"][0]["threads"] == 2
+        assert workers["numerics_agree"] is True
+        deadline = time.monotonic() + 60  # computed once, off the request path
+        while workers["workers"][0]["numerics"] is None and time.monotonic() < deadline:
+            time.sleep(0.2)
+            workers = c.get("/workers").json()
+        assert workers["workers"][0]["numerics"] == numerics_fingerprint()  # same host
         schema = c.get("/openapi.json").json()
         for path in ("/jobs", "/jobs/{job_id}", "/jobs/{job_id}/events",
                      "/jobs/{job_id}/trajectory", "/jobs/{job_id}/resume", "/workers"):

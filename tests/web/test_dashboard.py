@@ -124,6 +124,9 @@ def test_submit_from_form_and_watch_it_live(server: Server, page: Any) -> None:
     page.locator("#job-title").wait_for()
     assert page.locator("#job-title").inner_text() == "web-form"
     page.locator("#workers .worker").first.wait_for()
+    page.wait_for_function("/numerics [0-9a-f]{12}/.test("
+                           "document.querySelector('#workers .worker').innerText)",
+                           timeout=60_000)  # the worker's fingerprint, once computed
     first_row = page.locator("#iterations-table tr[data-iteration]").first
     first_row.wait_for(timeout=120_000)
     status_when_first = badge_status(page)

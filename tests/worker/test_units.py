@@ -170,3 +170,25 @@ def test_a_message_on_a_shared_queue_is_not_late_for_waiting_behind_other_jobs()
     assert alone == 10.0  # min_late_s: a nominal simulation alone on the queue
     # behind three other jobs' 216-simulation batches on 2 workers: 3 * 10.8 s, times 3
     assert shared == pytest.approx(3.0 * (0.1 + 3 * 216 * 0.1 / 2))
+
+
+def test_replies_carry_the_workers_numerics_and_a_mix_is_logged(
+        caplog: pytest.LogCaptureFixture) -> None:
+    """Every reply names its worker's numerics fingerprint; the evaluator keeps the set it
+    has seen and warns once when it holds two (iterates no longer bit-reproducible)."""
+    from msk_model.fingerprint import numerics_fingerprint
+
+    spec = ProblemSpec(name="n", nodes=2, node_spacing_s=0.1, time_limit_s=0.05)
+    batch = encode_batch(Batch(np.full((1, spec.n_unknowns), 0.3)))
+    reply = evaluate_payload(spec.model_dump_json(), batch, threads=1)
+    assert reply["numerics"] == numerics_fingerprint()
+    ev = CeleryEvaluator(create_app(WorkerSettings()), workers=2)
+    with caplog.at_level("WARNING", logger="msk_worker.evaluator"):
+        ev._learn(reply, 1)
+        ev._learn(reply, 1)
+        assert ev.stats.numerics == {reply["numerics"]} and not caplog.records
+        ev._learn({**reply, "numerics": "0123456789ab"}, 1)
+        ev._learn({**reply, "numerics": "0123456789ab"}, 1)
+    assert ev.stats.numerics == {reply["numerics"], "0123456789ab"}
+    assert len(caplog.records) == 1
+    assert "no longer bit-reproducible" in caplog.records[0].getMessage()

@@ -6,13 +6,16 @@ to the simulation queue, and collects the results by polling the result
 backend. A message whose result is late (its worker died, or the broker lost
 it) or that failed for a reason of infrastructure (a lost worker process, a
 time limit) is sent again under a new id; the first result of each message
-wins, and the others are revoked. Results are deterministic, so a duplicate
-can only cost time, never change an outcome. Tasks never wait on tasks.
+wins, and the others are revoked. Results are deterministic on workers of one
+numerics fingerprint (msk_model.fingerprint), so a duplicate can only cost time, never
+change an outcome; replies from workers of two fingerprints are logged once
+(``stats.numerics``). Tasks never wait on tasks.
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
 import math
 import time
 import uuid
@@ -26,6 +29,8 @@ from msk_services.evaluators import Batch, Evaluation, EvaluationError
 from msk_services.spec import ProblemSpec
 from msk_worker.codec import decode_evaluations, encode_batch
 from msk_worker.settings import TASK_NAME, WorkerSettings
+
+log = logging.getLogger(__name__)
 
 # failures that say nothing about the batch: the message is sent again
 TRANSIENT = frozenset({"WorkerLostError", "TimeLimitExceeded", "SoftTimeLimitExceeded",
@@ -55,6 +60,9 @@ class DispatchStats:
     sims: int = 0
     wall_s: float = 0.0
     worker_s: float = 0.0  # summed wall time of the messages, as the workers measured it
+    # the numerics fingerprints the replies carried (msk_model.fingerprint): more than one
+    # means this job's iterates depend on which worker ran what
+    numerics: set[str] = field(default_factory=set)
 
 
 def discover_workers(app: Celery, queue: str, *, timeout_s: float = 1.0) -> int:
@@ -159,6 +167,13 @@ class CeleryEvaluator:
         return max(self.min_late_s, self.late_factor * (expected + others)) + self._load_s
 
     def _learn(self, reply: dict[str, Any], nsim: int) -> None:
+        numerics = reply.get("numerics")
+        if isinstance(numerics, str) and numerics not in self.stats.numerics:
+            self.stats.numerics.add(numerics)
+            if len(self.stats.numerics) > 1:
+                log.warning("workers disagree in their numerics (%s): results stay valid, "
+                            "but this job's iterates are no longer bit-reproducible",
+                            ", ".join(sorted(self.stats.numerics)))
         threads = int(reply.get("threads", 1))
         self._threads = threads
         self._load_s = max(self._load_s, float(reply.get("load_s", 0.0)))

@@ -42,6 +42,7 @@ class CeleryWorkers:
                 found.append({
                     "name": name, "kind": "celery", "concurrency": concurrency,
                     "threads": _threads(threads.get(name)), "active_tasks": busy_tasks,
+                    "numerics": _numerics(threads.get(name)),
                     "busy": min(1.0, busy_tasks / concurrency),
                     "processed": int(sum(total.values())) if isinstance(total, dict) else None,
                 })
@@ -53,3 +54,9 @@ def _threads(reply: Any) -> int:
     """Simulation threads per process from a worker's ``msk_threads`` reply (1 if none)."""
     value = reply.get("threads") if isinstance(reply, dict) else None
     return int(value) if isinstance(value, int | float) and value >= 1 else 1
+
+
+def _numerics(reply: Any) -> str | None:
+    """The worker's numerics fingerprint from its ``msk_threads`` reply (None if none)."""
+    value = reply.get("numerics") if isinstance(reply, dict) else None
+    return value if isinstance(value, str) and 0 < len(value) <= 64 else None

@@ -26,6 +26,7 @@ from typing import Any
 
 from celery import Celery
 
+from msk_model.fingerprint import numerics_fingerprint
 from msk_services.evaluators import EvaluationError, LocalEvaluator, problem_for
 from msk_services.spec import ProblemSpec
 from msk_worker.codec import Payload, decode_batch, encode_evaluations
@@ -83,8 +84,9 @@ def evaluate_payload(spec_json: str, batch: Payload, *, threads: int,
                      budget: Budget | None = None) -> Payload:
     """Outcomes of ``batch`` for the spec in ``spec_json`` on ``threads`` threads.
 
-    Returns {"evaluations", "sim_s", "load_s", "wall_s", "threads", "pid", "host"} (load_s:
-    building the model, on a process's first message of it), or {"error",
+    Returns {"evaluations", "sim_s", "load_s", "wall_s", "threads", "pid", "host",
+    "numerics"} (load_s: building the model, on a process's first message of it;
+    numerics: ``numerics_fingerprint()``), or {"error",
     "kind"} for a batch or spec that cannot be evaluated or is over ``budget``
     (default ``Budget()``; retried by no one).
     """
@@ -106,7 +108,7 @@ def evaluate_payload(spec_json: str, batch: Payload, *, threads: int,
     t2 = time.perf_counter()
     return {"evaluations": encode_evaluations(evs), "sim_s": t2 - t1, "load_s": t1 - t0,
             "wall_s": t2 - t0, "threads": threads, "pid": os.getpid(),
-            "host": socket.gethostname()}
+            "host": socket.gethostname(), "numerics": numerics_fingerprint()}
 
 
 def register(app: Celery, *, threads: int | None, budget: Budget | None = None) -> None:
@@ -120,16 +122,20 @@ def register(app: Celery, *, threads: int | None, budget: Budget | None = None) 
     @worker_init.connect(weak=False)
     def _size_threads(sender: Any = None, **_: Any) -> None:
         # before the pool forks, so every child inherits the decision
-        if getattr(sender, "app", None) is app and chosen["threads"] is None:
+        if getattr(sender, "app", None) is not app:
+            return
+        if chosen["threads"] is None:
             cores = len(os.sched_getaffinity(0))
             chosen["threads"] = max(1, cores // max(1, int(sender.concurrency or 1)))
+        numerics_fingerprint()  # the children inherit it, and the inspect reply is instant
 
     from celery.worker.control import inspect_command
 
     @inspect_command(name=THREADS_COMMAND)
-    def _report_threads(state: Any) -> dict[str, int | None]:
-        """``GET /workers`` asks each worker how many simulation threads it runs."""
-        return {"threads": chosen["threads"]}
+    def _report_threads(state: Any) -> dict[str, int | str | None]:
+        """``GET /workers`` asks each worker how many simulation threads it runs, and
+        its numerics fingerprint."""
+        return {"threads": chosen["threads"], "numerics": numerics_fingerprint()}
 
     @app.task(name=TASK_NAME, bind=True, shared=False, acks_late=True, ignore_result=False)
     def evaluate_batch(self: Any, spec_json: str, batch: Payload) -> Payload:

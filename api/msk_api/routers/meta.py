@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 from typing import Any
 
 from fastapi import APIRouter
@@ -12,6 +13,7 @@ from fastapi import APIRouter
 from msk_api.context import Ctx
 from msk_api.runner import EmbeddedRunner
 from msk_api.schemas import ExampleList, Health, ModelInfo, StatusList, Worker, WorkerList
+from msk_model.fingerprint import numerics_fingerprint
 from msk_model.muscles import ACTUATORS
 from msk_model.skeleton import coordinate_names
 from msk_services.jobs import JobStore
@@ -47,7 +49,26 @@ class LocalWorkers:
                 busy = 1.0
         return [{"name": self.name, "kind": "local", "concurrency": 1,
                  "threads": self.runner.threads, "active_tasks": active, "busy": busy,
-                 "processed": processed}]
+                 "processed": processed, "numerics": _numerics_soon()}]
+
+
+_FINGERPRINT: dict[str, str] = {}
+_FINGERPRINT_LOCK = threading.Lock()
+
+
+def _numerics_soon() -> str | None:
+    """This process's numerics fingerprint, or None while a background thread first
+    computes it (a few seconds: the model's build), so no request waits for it."""
+    with _FINGERPRINT_LOCK:
+        if "value" in _FINGERPRINT or "started" in _FINGERPRINT:
+            return _FINGERPRINT.get("value")
+        _FINGERPRINT["started"] = "yes"
+
+    def compute() -> None:
+        _FINGERPRINT["value"] = numerics_fingerprint()
+
+    threading.Thread(target=compute, name="numerics-fingerprint", daemon=True).start()
+    return None
 
 
 @router.get("/health", response_model=Health)
@@ -87,4 +108,5 @@ def worker_list(ctx: Ctx) -> WorkerList:
         log.warning("listing workers failed: %s", exc)
         return WorkerList(mode=ctx.settings.mode, workers=[],
                           error=f"{type(exc).__name__}: {exc}")
-    return WorkerList(mode=ctx.settings.mode, workers=found)
+    prints = {w.numerics for w in found if w.numerics is not None}
+    return WorkerList(mode=ctx.settings.mode, workers=found, numerics_agree=len(prints) <= 1)

@@ -16,7 +16,8 @@ export function jobTotals(iterations) {
 // nothing once that job has ended, so it is shown only while a task is active. A Celery
 // worker's count is its lifetime total of tasks.
 function workLine(wk) {
-  const head = `${wk.kind}, ${wk.concurrency} × ${wk.threads} threads, ${wk.active_tasks} active`;
+  const numerics = wk.numerics ? `, numerics ${wk.numerics}` : "";
+  const head = `${wk.kind}, ${wk.concurrency} × ${wk.threads} threads${numerics}, ${wk.active_tasks} active`;
   if (wk.processed === null || wk.processed === undefined) return head;
   if (wk.kind === "local") {
     return wk.active_tasks > 0 ? `${head}, ${wk.processed} simulations of the running job` : `${head}, idle`;
@@ -53,6 +54,11 @@ export async function pollWorkers(state) {
     if (TERMINAL.has(state.job.status)) el.append(totalsLine(state));
     if (!w.workers.length) el.append(h("p", { class: "muted" }, "No workers connected."));
     el.append(h("div", { class: "muted", style: { fontSize: ".8rem" } }, `mode: ${w.mode}`));
+    if (w.numerics_agree === false) {
+      el.append(h("p", { class: "form-error", id: "numerics-warning", role: "status" },
+        "These workers differ in their floating point (numerics): results stay valid, but a "
+        + "job's iterates depend on which worker ran what, so they are not bit-reproducible."));
+    }
     for (const wk of w.workers) el.append(workerRow(wk));
   } catch (e) {
     if (state.scope.alive && e.name !== "AbortError") clear(el).append(errorText(e));
