@@ -49,26 +49,35 @@ class LocalWorkers:
                 busy = 1.0
         return [{"name": self.name, "kind": "local", "concurrency": 1,
                  "threads": self.runner.threads, "active_tasks": active, "busy": busy,
-                 "processed": processed, "numerics": _numerics_soon()}]
+                 "processed": processed, "numerics": _FINGERPRINT.get()}]
 
 
-_FINGERPRINT: dict[str, str] = {}
-_FINGERPRINT_LOCK = threading.Lock()
+class _Fingerprint:
+    """This process's numerics fingerprint, computed once on a background thread so that
+    no request waits the few seconds of the model's build (None until then, or if it
+    failed, which is logged)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._thread: threading.Thread | None = None
+        self.value: str | None = None
+
+    def get(self) -> str | None:
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._compute, daemon=True,
+                                                name="numerics-fingerprint")
+                self._thread.start()
+        return self.value
+
+    def _compute(self) -> None:
+        try:
+            self.value = numerics_fingerprint()
+        except Exception:
+            log.exception("the numerics fingerprint could not be computed")
 
 
-def _numerics_soon() -> str | None:
-    """This process's numerics fingerprint, or None while a background thread first
-    computes it (a few seconds: the model's build), so no request waits for it."""
-    with _FINGERPRINT_LOCK:
-        if "value" in _FINGERPRINT or "started" in _FINGERPRINT:
-            return _FINGERPRINT.get("value")
-        _FINGERPRINT["started"] = "yes"
-
-    def compute() -> None:
-        _FINGERPRINT["value"] = numerics_fingerprint()
-
-    threading.Thread(target=compute, name="numerics-fingerprint", daemon=True).start()
-    return None
+_FINGERPRINT = _Fingerprint()
 
 
 @router.get("/health", response_model=Health)
