@@ -11,11 +11,11 @@ forces, centre of mass, ligament torques) in name order.
 from __future__ import annotations
 
 import argparse
-import hashlib
 from pathlib import Path
 
 import numpy as np
 
+from msk_model.fingerprint import trajectory_sha256
 from msk_model.io import read_excitations
 from msk_model.model import load_model
 from msk_model.posture import equilibrium
@@ -29,13 +29,10 @@ def digest(excitations: Path, t_end: float) -> tuple[str, str]:
     model = load_model()
     exc = read_excitations(excitations, model)
     tr = simulate(model, exc, equilibrium(model).state, t_end=t_end, record_every=1)
-    h = hashlib.sha256()
-    arrays = sorted((k, v) for k, v in vars(tr).items() if isinstance(v, np.ndarray))
-    for _, v in arrays:
-        h.update(np.ascontiguousarray(v).tobytes())
+    arrays = sum(isinstance(v, np.ndarray) for v in vars(tr).values())
     r = tr.result
-    return h.hexdigest(), (f"height {r.height!r} m, {r.steps} steps, {r.status.value}, "
-                           f"{len(arrays)} arrays")
+    return trajectory_sha256(tr), (f"height {r.height!r} m, {r.steps} steps, "
+                                   f"{r.status.value}, {arrays} arrays")
 
 
 def main() -> None:

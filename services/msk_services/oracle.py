@@ -37,6 +37,17 @@ class GradientStats:
         return 1.0 - self.steps / self.steps_from_zero if self.steps_from_zero else 0.0
 
 
+def probe_step(x: float, lo: float, hi: float, h: float) -> float:
+    """The signed difference step at ``x`` that stays in [lo, hi]: +h if it fits, else -h
+    if that fits (on [0, 1] the rule is always one of these), else the larger room left."""
+    up, down = hi - x, x - lo
+    if up >= h:
+        return h
+    if down >= h:
+        return -h
+    return up if up >= down else -down
+
+
 @dataclass
 class JumpOracle:
     """f(x) = -(jump height - eq. 11 penalty) to minimize; constraints c(x) >= 0."""
@@ -119,12 +130,9 @@ class JumpOracle:
                     continue  # the nominal run ended before node k-1: no effect at all
                 # states are saved only during the push-off: start from the last one
                 s = saved.shape[0] - 1
-            lo, hi = self.lb[i], self.ub[i]
-            if hi <= lo:
+            if self.ub[i] <= self.lb[i]:
                 continue  # fixed by its excitation bounds: no step can move it
-            # a probe stays inside the bounds (for [0, 1]: +h, else -h)
-            step = h if x[i] + h <= hi else -h if x[i] - h >= lo else \
-                (hi - x[i] if hi - x[i] >= x[i] - lo else lo - x[i])
+            step = probe_step(float(x[i]), float(self.lb[i]), float(self.ub[i]), h)
             xi = x.copy()
             xi[i] += step
             rows.append(i)

@@ -113,10 +113,10 @@ def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path | None = None, *
         raise RunDirError("resume needs the run directory")
     oracle = JumpOracle(spec, evaluator)
     options = sqp_options(spec, max_iterations)
-    lb, ub = spec.bounds()
-    x0 = np.clip(oracle.problem.initial_guess(), lb, ub)
+    x0 = np.clip(oracle.problem.initial_guess(), oracle.lb, oracle.ub)
     callback = _progress_callback(oracle, outdir, options.max_iterations, on_progress)
-    result = minimize(oracle, x0, lb, ub, options, state=state, callback=callback)
+    result = minimize(oracle, x0, oracle.lb, oracle.ub, options, state=state,
+                      callback=callback)
     return JumpSolution(spec=spec, problem=oracle.problem, optimization=result,
                         sims=oracle.sims, wall_s=time.perf_counter() - t0)
 

@@ -268,8 +268,11 @@ class ProblemSpec(_Strict):
                 raise ValueError(f"{where}: {b.muscle!r} names one side of a symmetric "
                                  f"problem; name the muscle ({b.muscle[:-2]!r})")
             j = ACTUATORS.index(b.muscle[:-2] if sided else b.muscle)
-            cols = [j] if self.symmetric or b.muscle.endswith("_r") else \
-                [27 + j] if sided else [j, 27 + j]
+            left = len(ACTUATORS) + j  # columns: the right side's 27, then the left's
+            if sided:
+                cols = [j] if b.muscle.endswith("_r") else [left]
+            else:
+                cols = [j] if self.symmetric else [j, left]
             for k in nodes:
                 for col in cols:
                     lb[k * m + col] = max(lb[k * m + col], b.lower)
