@@ -18,7 +18,7 @@ def bench_iteration(spec: ProblemSpec, evaluator: Evaluator) -> dict[str, Any]:
     """Time one full iteration (nominal, all perturbations, QP step) from the
     initial guess, and the same gradient with every perturbation from t = 0."""
     oracle = JumpOracle(spec, evaluator)
-    x0 = oracle.problem.initial_guess()
+    x0 = oracle.initial_guess()
     lb, ub = np.zeros(oracle.n), np.ones(oracle.n)
     opts = sqp_options(spec, 1)
     t = time.perf_counter()

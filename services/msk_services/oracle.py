@@ -73,6 +73,12 @@ class JumpOracle:
     def m(self) -> int:
         return sum((c.lower is not None) + (c.upper is not None) for c in self.spec.constraints)
 
+    def initial_guess(self) -> np.ndarray:
+        """x0 of this oracle's spec: its initial guess, clipped into its bounds."""
+        x0: np.ndarray = np.clip(self.problem.initial_guess(self.spec.initial_guess),
+                                 self.lb, self.ub)
+        return x0
+
     def constraints(self, out: Outcome) -> np.ndarray:
         """c >= 0 form of the spec's constraints."""
         vals: list[float] = []

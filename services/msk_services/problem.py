@@ -15,7 +15,7 @@ import numpy as np
 from msk_model import JumpModel, load_model, objective
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimResult, SimStatus
-from msk_services.spec import ProblemSpec
+from msk_services.spec import InitialGuess, ProblemSpec
 
 __all__ = ["EXTENSORS", "JumpProblem", "Outcome", "SimStatus"]
 
@@ -49,7 +49,12 @@ class Outcome:
 
 
 class JumpProblem:
-    """Model, initial state and objective for one spec; built once per process."""
+    """Model, initial state and objective for one spec's model; built once per process
+    and shared by every spec of the same ``spec.key()`` (``evaluators.problem_for``).
+
+    So ``self.spec`` is the first such spec: only what its key covers holds for every
+    spec sharing the problem. The start, the bounds and the optimizer are the job's own
+    (``initial_guess`` takes the job's guess)."""
 
     def __init__(self, spec: ProblemSpec) -> None:
         self.spec = spec
@@ -87,9 +92,8 @@ class JumpProblem:
         """The control node of unknown ``i``."""
         return i // self.spec.muscles_per_node
 
-    def initial_guess(self) -> np.ndarray:
-        """x0 of the spec's initial guess, within [0, 1]."""
-        g = self.spec.initial_guess
+    def initial_guess(self, g: InitialGuess) -> np.ndarray:
+        """x0 of the initial guess ``g`` (a spec's ``initial_guess``), within [0, 1]."""
         eq = equilibrium(self.model).activations
         base = np.tile(eq, (self.spec.nodes, 1))
         if g.kind == "constant":

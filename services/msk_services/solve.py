@@ -113,7 +113,7 @@ def solve(spec: ProblemSpec, evaluator: Evaluator, outdir: Path | None = None, *
         raise RunDirError("resume needs the run directory")
     oracle = JumpOracle(spec, evaluator)
     options = sqp_options(spec, max_iterations)
-    x0 = np.clip(oracle.problem.initial_guess(), oracle.lb, oracle.ub)
+    x0 = oracle.initial_guess()
     callback = _progress_callback(oracle, outdir, options.max_iterations, on_progress)
     result = minimize(oracle, x0, oracle.lb, oracle.ub, options, state=state,
                       callback=callback)

@@ -44,7 +44,7 @@ def evaluator(request: pytest.FixtureRequest) -> Iterator[Evaluator]:
 
 
 def _controls(spec: ProblemSpec, nsim: int, seed: int = 0) -> np.ndarray:
-    x0 = problem_for(spec).initial_guess()
+    x0 = problem_for(spec).initial_guess(spec.initial_guess)
     rng = np.random.default_rng(seed)
     return np.clip(x0 + 0.1 * rng.standard_normal((nsim, x0.size)), 0.0, 1.0)
 

@@ -11,7 +11,7 @@ import pytest
 from msk_services.evaluators import LocalEvaluator, SerialEvaluator
 from msk_services.oracle import JumpOracle
 from msk_services.solve import solve
-from msk_services.spec import ProblemSpec
+from msk_services.spec import InitialGuess, ProblemSpec
 from msk_services.sqp import SQPState, Status
 
 
@@ -20,11 +20,30 @@ def evaluator() -> LocalEvaluator:
     return LocalEvaluator(2)
 
 
+def test_specs_sharing_a_model_start_from_their_own_guesses(small_spec: ProblemSpec,
+                                                            evaluator: LocalEvaluator) -> None:
+    """Specs of one key share the process's JumpProblem (the model is built once), but
+    each starts from its own initial guess: a study's variants that differ only in their
+    start, or two jobs on one coordinator. Before, the second started from the first's."""
+    flat = small_spec.model_copy(update={"initial_guess": InitialGuess(kind="constant",
+                                                                       value=0.3)})
+    assert flat.key() == small_spec.key()
+    ramp, const = JumpOracle(small_spec, evaluator), JumpOracle(flat, evaluator)
+    assert ramp.problem is const.problem
+    assert np.all(const.initial_guess() == 0.3)
+    assert not np.array_equal(ramp.initial_guess(), const.initial_guess())
+    bounded = flat.model_validate({**flat.model_dump(), "excitation_bounds": [
+        {"muscle": "GAS", "to_s": 0.08, "upper": 0.1}]})
+    x0 = JumpOracle(bounded, evaluator).initial_guess()
+    _lb, ub = bounded.bounds()
+    assert np.all(x0 <= ub) and np.count_nonzero(x0 == 0.1) == 2  # GAS at 0 and 0.08 s
+
+
 @pytest.mark.slow
 def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec,
                                                          evaluator: LocalEvaluator) -> None:
     """Starting each perturbation at its node changes nothing but the cost."""
-    x = JumpOracle(small_spec, evaluator).problem.initial_guess()
+    x = JumpOracle(small_spec, evaluator).initial_guess()
     fast = JumpOracle(small_spec, evaluator)
     g_fast, _ = fast.gradient(x)
     slow = JumpOracle(small_spec, evaluator, node_start=False)
@@ -45,7 +64,7 @@ def test_forward_differences_agree_with_central_differences(small_spec: ProblemS
     checks."""
     spec = small_spec.model_copy(update={"time_limit_s": 0.25})
     oracle = JumpOracle(spec, evaluator)
-    x = oracle.problem.initial_guess()
+    x = oracle.initial_guess()
     g, _ = oracle.gradient(x)
     top = np.argsort(-np.abs(g))[:6]
     h = spec.optimizer.fd_step / 10
@@ -67,7 +86,7 @@ def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
     result = solve(small_spec, evaluator, tmp_path,
                    on_progress=lambda p: heights.append(p.jump_height_m) and None)
     first = JumpOracle(small_spec, evaluator)
-    h0 = first.evaluate(first.problem.initial_guess()).outcome.jump_height_m
+    h0 = first.evaluate(first.initial_guess()).outcome.jump_height_m
     assert result.iterations == 2 and result.status is Status.ITERATION_LIMIT
     assert len(heights) == 2
     assert heights[-1] > h0 + 0.005  # at least 5 mm higher after two iterations
@@ -90,7 +109,7 @@ def test_a_solve_keeps_its_excitation_bounds(small_spec: ProblemSpec,
     for x in [*iterates, result.x]:
         assert np.all(x >= lb) and np.all(x <= ub)
     start = JumpOracle(spec, evaluator)
-    x0 = np.clip(start.problem.initial_guess(), lb, ub)
+    x0 = start.initial_guess()
     assert result.metrics["jump_height_m"] > start.evaluate(x0).outcome.jump_height_m + 1e-3
     # the gradient's probes stay inside the bounds; an unknown they fix costs no run
     rows, _steps, batch = start._perturbations(x0, start.evaluate(x0), 0.01)

@@ -65,7 +65,7 @@ def assert_explained_by_the_step(dj: np.ndarray) -> None:
 @pytest.mark.parametrize("name", list(VARIANTS))
 def test_continuous_from_the_initial_guess(name: str) -> None:
     spec = variant(name)
-    x0 = JumpProblem(spec).initial_guess()
+    x0 = JumpProblem(spec).initial_guess(spec.initial_guess)
     assert_explained_by_the_step(changes(spec, x0, seed=1))
 
 

@@ -199,3 +199,33 @@ def test_variants_run_at_once_are_bit_identical_to_each_run_alone(tmp_path: Path
     assert table["series"]["model.tau_rise_s"]["x"] == [0.022, 0.04, 0.06]
     assert all(h is not None for h in table["series"]["model.tau_rise_s"]["jump_height_m"])
     store.close()
+
+
+@pytest.mark.slow
+def test_variants_that_differ_only_in_their_start_each_start_from_their_own(
+        tmp_path: Path) -> None:
+    """Variants of one model (one ``spec.key()``) share the process's JumpProblem; each
+    still starts from its own guess, and its iterates are those of a run alone in a
+    process that never built the problem before."""
+    from msk_services import evaluators
+
+    store = SqlJobStore(sqlite_url(tmp_path / "s.db"), owner="pool")
+    spec = StudySpec.model_validate({"name": "starts",
+                                     "base": {**TINY, "initial_guess": {"kind": "constant"}},
+                                     "grid": {"initial_guess.value": [0.3, 0.8]}})
+    assert len({v.spec.key() for v in spec.expand()}) == 1
+    evaluators.problem_for(spec.base)  # the process has built the model for another start
+    together = StudyStore(store).create(spec)
+
+    def done() -> bool:
+        return store.count(JobStatus.QUEUED) + store.count(JobStatus.RUNNING) == 0
+
+    _run_pool(store, tmp_path / "r1", 2, 1, done)
+    runs = [_iterates(store, v.job_id) for v in together.variants]
+    assert len(runs[0]) == 2 and runs[0][0] != runs[1][0]
+    for v, run in zip(spec.expand(), runs, strict=True):
+        evaluators._PROBLEMS.clear()  # as in a fresh process
+        job_id = store.submit(v.spec)
+        _run_pool(store, tmp_path / "r2", 1, 1, done)
+        assert _iterates(store, job_id) == run
+    store.close()

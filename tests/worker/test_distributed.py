@@ -136,7 +136,7 @@ def test_messages_and_results_stay_in_their_namespace(tiny_solve_spec: ProblemSp
     app = create_app(a)
     try:
         ev = CeleryEvaluator(app, workers=1, timeout_s=0.3, first_late_s=10.0)
-        x = problem_for(tiny_solve_spec).initial_guess()[None, :]
+        x = problem_for(tiny_solve_spec).initial_guess(tiny_solve_spec.initial_guess)[None, :]
         with pytest.raises(Exception, match="no result"):
             ev.evaluate(tiny_solve_spec, Batch(x))
         assert client.llen(f"{a.namespace}:{a.queue}") == 1
@@ -158,7 +158,7 @@ def test_a_broker_restart_mid_batch_costs_time_not_correctness(
         cluster = Cluster(1, log_dir=tmp_path, settings=fresh_settings(broker_url=broker.url))
         try:
             ev = cluster.evaluator(late_factor=1.5, min_late_s=0.5, outage_s=60.0)
-            x = problem_for(tiny_solve_spec).initial_guess()
+            x = problem_for(tiny_solve_spec).initial_guess(tiny_solve_spec.initial_guess)
             ev.evaluate(tiny_solve_spec, Batch(x[None, :]))  # the worker builds the model
             rng = np.random.default_rng(7)
             batch = Batch(np.clip(x + 0.05 * rng.standard_normal((16, x.size)), 0.0, 1.0))

@@ -23,7 +23,7 @@ from msk_worker.settings import WorkerSettings
 def _iterations(spec: ProblemSpec, evaluator: Evaluator, rounds: int) -> tuple[float, int]:
     """Wall time and simulations of ``rounds`` iterations' worth of evaluation
     (the nominal with saved states, then every perturbation) at the initial guess."""
-    x0 = problem_for(spec).initial_guess()
+    x0 = problem_for(spec).initial_guess(spec.initial_guess)
     wall, sims = 0.0, 0
     for _ in range(rounds):
         oracle = JumpOracle(spec, evaluator)
@@ -42,7 +42,7 @@ def bench_distributed(spec: ProblemSpec, settings: WorkerSettings, *, workers: i
     alternating round by round so that both see the same machine."""
     load_before = os.getloadavg()[0]
     problem = problem_for(spec)
-    x0 = problem.initial_guess()
+    x0 = problem.initial_guess(spec.initial_guess)
     local = LocalEvaluator(workers * threads)
     local.evaluate(spec, Batch(x0[None, :]))  # the model and the threads' data, before timing
     tag = f"msk-bench-{uuid.uuid4().hex[:8]}"

@@ -117,7 +117,7 @@ def bench_study(spec: ProblemSpec, settings: WorkerSettings, *, workers: int, jo
                 tempfile.TemporaryDirectory(prefix="msk-bench-study-") as tmp:
             pool.wait_ready(app)
             warm = CeleryEvaluator(app, workers=workers)
-            guess = problem_for(spec).initial_guess()
+            guess = problem_for(spec).initial_guess(spec.initial_guess)
             warm.evaluate(spec, Batch(guess[None, :].repeat(workers, axis=0)))  # models built
             alone, solo_evs, _ = _run(spec, own, workers, 1, Path(tmp) / "alone")
             rows, evs, _ = _run(spec, own, workers, jobs, Path(tmp) / "many")
