@@ -1,7 +1,7 @@
 """``msk study``: a warm-started 2-variant study solved from the command line writes one
 folder per variant (and the base job's), comparison.csv and comparison.png; run again on
 the same directory it finds the study done; a bad variant is a one-line error naming
-the variant and the field. The shipped rise-time and GAS-onset studies validate."""
+the variant and the field. The shipped rise-time, GAS-onset and starts studies validate."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ import pytest
 
 from msk_cli.main import main
 from msk_cli.study_run import load_study, write_comparison
+from msk_services.evaluators import SerialEvaluator
+from msk_services.oracle import JumpOracle
 from msk_services.spec import load_spec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.studies.store import StudyStore
@@ -57,6 +59,21 @@ def test_the_gas_onset_example_bounds_gas_from_the_start(tmp_path: Path) -> None
     with open(tmp_path / "comparison.csv") as f:
         cell = next(csv.DictReader(f))["excitation_bounds"]
     assert json.loads(cell) == [{"muscle": "GAS", "from_s": 0.0, "to_s": 0.06, "upper": 0.0}]
+
+
+def test_the_starts_example_is_the_papers_problem_from_four_starts() -> None:
+    """The base is the paper's spec as shipped; the variants change only the extensor
+    ramp's level, so they share one model and each starts from its own guess."""
+    study = load_study(ROOT / "examples" / "study-starts.json")
+    assert study.base == load_spec(ROOT / "examples" / "paper-squat-jump.json")
+    assert study.warm_start is False
+    variants = study.expand()
+    assert [v.spec.initial_guess.value for v in variants] == [0.45, 0.6, 0.8, 1.0]
+    assert all(v.spec.initial_guess.kind == "extensor_ramp" for v in variants)
+    assert len({v.spec.key() for v in variants}) == 1
+    starts = [JumpOracle(v.spec, SerialEvaluator()).initial_guess() for v in variants]
+    vas = 9  # Table III order: the extensors ramp to the level by the third node
+    assert [x.reshape(16, 27)[2, vas] for x in starts] == [0.45, 0.6, 0.8, 1.0]
 
 
 def test_a_bad_variant_is_one_line_naming_it(tmp_path: Path,
