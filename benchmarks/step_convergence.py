@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -31,6 +30,7 @@ from msk_model import ModelOptions, load_model, objective
 from msk_model.io import read_excitations
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimStatus, simulate
+from msk_model.step_check import richardson
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_FILES = (ROOT / "examples" / "paper-solution.csv", ROOT / "examples" / "extensor-burst.csv")
@@ -51,16 +51,6 @@ def replay(path: Path, dt: float) -> dict[str, Any]:
             "jump_height_m": objective.jump_height(res, standing),
             "score_vcom_mps": res.com_vy,
             "liftoff_time_s": res.liftoff_time}
-
-
-def richardson(values: list[float]) -> tuple[float, float]:
-    """(order p, limit) from values at steps h0, h0/2, h0/4, ... (the last three)."""
-    a, b, c = values[-3:]
-    d1, d2 = a - b, b - c
-    if d2 == 0.0 or d1 / d2 <= 0.0:
-        return math.nan, c
-    p = math.log2(d1 / d2)
-    return p, c - d2 / (2.0 ** p - 1.0)
 
 
 def convergence(path: Path, dt: float, levels: int) -> dict[str, Any]:

@@ -25,7 +25,13 @@ from msk_services.evaluators import Evaluator
 from msk_services.iteration import Iteration
 from msk_services.oracle import JumpOracle
 from msk_services.problem import JumpProblem, Outcome
-from msk_services.results import export_texts, jsonable, jump_metrics, write_outputs
+from msk_services.results import (
+    export_texts,
+    jsonable,
+    jump_metrics,
+    step_check_metrics,
+    write_outputs,
+)
 from msk_services.spec import ProblemSpec
 from msk_services.sqp import OptimizationResult, SQPOptions, SQPState, Status, minimize
 
@@ -189,8 +195,15 @@ class JumpSolution:
 
     @cached_property
     def metrics(self) -> Mapping[str, Any]:
-        """``results.jump_metrics`` of the recorded jump."""
-        return jump_metrics(self.model, self.trajectory, self.standing_com_height_m)
+        """``results.jump_metrics`` of the recorded jump, and its step check
+        (``results.step_check_metrics``: the objective and jump at 2x and 4x the steps)."""
+        p = self.problem
+        check = step_check_metrics(
+            p.model, Excitations(p.node_times, self.node_excitations), p.equilibrium_state,
+            t_end=self.spec.time_limit_s, standing_com_height=p.standing_height,
+            penalty_weight=self.spec.penalty_weight)
+        return {**jump_metrics(self.model, self.trajectory, self.standing_com_height_m),
+                **check}
 
     @cached_property
     def exports(self) -> Mapping[str, str]:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from msk_model import JumpModel, ModelError
+from msk_model import JumpModel, ModelError, objective
 from msk_model.io import read_excitations, trajectory_columns
 from msk_model.kinematics import spring_positions
 from msk_model.objective import liftoff_frame, liftoff_time
@@ -277,3 +277,32 @@ def test_the_export_texts_are_the_files(model: JumpModel, run: Any) -> None:
         raw = (out / name).read_bytes()
         assert raw == text.encode().replace(b"\n", b"\r\n" if name == "trajectory.csv"
                                            else b"\n"), name
+
+
+def test_the_step_check_measures_the_burst_and_the_report_prints_it(
+        model: JumpModel, run: Any) -> None:
+    """The burst's jump replayed at dt/2 and dt/4 (results.step_check_metrics): the value
+    at the step is the recorded jump's, the error is first order and small (0.02 cm,
+    docs/results.md "Step size"), and the report's paragraph carries the limit."""
+    traj, ex, standing, _, m = run
+    check = results.step_check_metrics(model, ex, equilibrium(model).state, t_end=0.6,
+                                       standing_com_height=standing, penalty_weight=1e-3)
+    assert check["step_check"] == "ok"
+    assert check["step_check_dt_s"] == model.options.timestep
+    assert check["objective_at_step_m"] == objective.objective(traj.result, standing, 1e-3)
+    assert 0.0 < check["jump_height_step_error_m"] < 5e-4
+    assert 0.7 < check["step_order"] < 1.3
+    html_parts = results.step_check_html({**m, **check})
+    assert html_parts[0] == "<h3>Integration step</h3>"
+    limit_cm = f"{100 * check['jump_height_step_limit_m']:.2f} cm"
+    assert limit_cm in html_parts[1] and "at 0.05 ms" in html_parts[1]
+    assert results.step_check_html(m) == []  # a trajectory without a check prints none
+
+
+def test_a_step_check_whose_replay_diverged_says_so() -> None:
+    html_parts = results.step_check_html({
+        "step_check": "the replay at dt = 5e-05 s diverged", "step_check_dt_s": 2e-4,
+        "objective_at_step_m": 0.3, "objective_half_step_m": 0.29,
+        "objective_quarter_step_m": None})
+    assert "no limit estimated: the replay at dt = 5e-05 s diverged" in html_parts[1]
+    assert "30.000 cm at 0.2 ms" in html_parts[1] and "– cm at 0.05 ms" in html_parts[1]

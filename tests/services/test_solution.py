@@ -63,3 +63,20 @@ def test_write_puts_result_json_and_the_exports_in_the_folder(solution: JumpSolu
     history = json.loads((tmp_path / "history.json").read_text())
     assert [h["iteration"] for h in history] == [1]
     assert not (tmp_path / "report.html").exists() and not (tmp_path / "state.npz").exists()
+
+
+def test_the_solution_carries_its_step_check(solution: JumpSolution) -> None:
+    """The optimum replayed at dt/2 and dt/4: first order, and the error is the value at
+    the solve's step less Richardson's limit (results/step.py)."""
+    m = solution.metrics
+    assert m["step_check"] == "ok" and m["step_check_dt_s"] == solution.model.options.timestep
+    assert m["objective_at_step_m"] == pytest.approx(-solution.f, rel=1e-9)
+    assert 0.7 < m["step_order"] < 1.3
+    assert m["objective_step_error_m"] == pytest.approx(
+        m["objective_at_step_m"] - m["objective_step_limit_m"], abs=1e-15)
+    assert m["jump_height_step_error_m"] == pytest.approx(
+        m["jump_height_m"] - m["jump_height_step_limit_m"], abs=1e-15)
+    # the quarter step lies between the half step and the limit
+    lo, hi = sorted((m["objective_half_step_m"], m["objective_step_limit_m"]))
+    assert lo <= m["objective_quarter_step_m"] <= hi
+    assert solution.summary()["jump_height_step_limit_m"] == m["jump_height_step_limit_m"]

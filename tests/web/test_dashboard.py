@@ -255,6 +255,9 @@ def test_compare_two_jobs(server: Server, page: Any) -> None:
     select = page.locator("#compare-select")
     select.wait_for()
     assert "renewed contact" in page.locator('[data-stat="relanded"]').inner_text().lower()
+    step = page.locator('[data-stat="step-limit"]')
+    assert "the step adds" in step.inner_text()
+    assert float(step.locator(".val").inner_text()) > 0.0  # the jump in the step limit, m
     page.locator('[data-plot="grf-vertical"] canvas').first.wait_for()
     alone = page.locator('[data-plot="fig9-VAS"] canvas').first.screenshot()
     assert not has_colour(alone, (224, 123, 0), tol=30)

@@ -143,7 +143,37 @@ def _comparison_tables(metrics: Mapping[str, Any], t0: float) -> list[str]:
             "<h3>Table V: jump height</h3>", table_v,
             "<h3>Muscle onsets (excitation first above half its maximum)</h3>", onsets,
             f"<p>Proximal-to-distal sequence (ERCSPN, GMAX, ADM, VAS before SOL and GAS): "
-            f"<b>{_order_text(metrics)}</b>.</p>"]
+            f"<b>{_order_text(metrics)}</b>.</p>", *step_check_html(metrics)]
+
+
+def step_check_html(metrics: Mapping[str, Any]) -> list[str]:
+    """The step check (``results.step``) as a heading and a paragraph; none without one."""
+    status = metrics.get("step_check")
+    if status is None:
+        return []
+    dt = float(metrics.get("step_check_dt_s") or 0.0)
+    objs = [metrics.get("objective_at_step_m"), metrics.get("objective_half_step_m"),
+            metrics.get("objective_quarter_step_m")]
+    at = ", ".join(f"{_num(v, 100.0, 3)} cm at {1e3 * dt / 2 ** k:g} ms"
+                   for k, v in enumerate(objs))
+    head = "<h3>Integration step</h3>"
+    if status != "ok":
+        return [head, f"<p>Objective {html.escape(at)}; no limit estimated: "
+                      f"{html.escape(str(status))}.</p>"]
+    order = metrics.get("step_order")
+    err_j = metrics.get("jump_height_step_error_m")
+    lim_j = metrics.get("jump_height_step_limit_m")
+    err_o = metrics.get("objective_step_error_m")
+    order_text = "not in the asymptotic range" if order is None else f"order {order:.2f}"
+    return [head, f"<p>Objective {html.escape(at)} ({order_text}). The solve's step adds "
+                  f"<b>{_signed_cm(err_o)}</b> to the objective and {_signed_cm(err_j)} to "
+                  f"the jump: in the limit of a vanishing step the jump is "
+                  f"<b>{_num(lim_j, 100.0, 2)} cm</b> (Richardson extrapolation; "
+                  "docs/results.md, \"Step size\").</p>"]
+
+
+def _signed_cm(v: Any) -> str:
+    return "–" if v is None else f"{100.0 * float(v):+.3f} cm"
 
 
 def _order_text(metrics: Mapping[str, Any]) -> str:

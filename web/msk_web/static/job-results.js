@@ -80,7 +80,20 @@ function summaryStats(s) {
     stat("Iterations", s.iterations ?? "–", ""),
     stat("Objective", sig(s.objective, 5), "m"),
     stat("Renewed contact", s.relanded ? `${num(s.reland_time_s, 3)} s` : "none",
-      s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }));
+      s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }),
+    stepStat(s));
+}
+
+// The jump as the step goes to zero, and what the solve's step adds (results/step.py).
+function stepStat(s) {
+  const err = s.jump_height_step_error_m;
+  const known = s.step_check === "ok" && err !== null && err !== undefined;
+  const added = known ? `${err >= 0 ? "+" : "−"}${num(Math.abs(100 * err), 2)} cm` : "";
+  return stat("Jump, step limit", known ? num(s.jump_height_step_limit_m, 3) : "–",
+    known ? `m (the step adds ${added})` : (s.step_check ? "not estimated" : ""),
+    { "data-stat": "step-limit",
+      title: s.step_check && s.step_check !== "ok" ? s.step_check
+        : "Richardson limit of the jump replayed at 1, 1/2 and 1/4 of the solve's step" });
 }
 
 function exportsPanel(exportsList) {
