@@ -30,6 +30,8 @@ class VariantOut(BaseModel):
     objective: float | None
     iterations: float | None
     peak_vgrf_n: float | None
+    jump_height_step_limit_m: float | None = Field(
+        description="the jump as the integration step goes to zero (decision 0041)")
     onset_HAMS_s: float | None  # noqa: N815 (the metrics' key)
     onset_GAS_s: float | None  # noqa: N815
 

@@ -17,12 +17,17 @@ import numpy as np
 from msk_model.model import JumpModel, load_model
 from msk_model.simulate import Excitations, SimResult, simulate
 
+ASYMPTOTIC_ORDERS = (0.5, 4.0)
+"""Orders of convergence for which an extrapolation is trusted; the integrator's is 1."""
+
 
 def richardson(values: Sequence[float]) -> tuple[float, float]:
     """``(order, limit)`` from a measure at steps h0, h0/2, h0/4, ... (its last three).
 
     The order is log2 of the ratio of the last two differences. When they do not shrink
     in one direction (ratio <= 0) the order is NaN and the limit is the finest value.
+    When the order lies outside ``ASYMPTOTIC_ORDERS`` the steps are not yet in the
+    asymptotic range and the extrapolation would be meaningless: the limit is NaN.
     """
     if len(values) < 3:
         raise ValueError(f"need values at three steps, got {len(values)}")
@@ -31,6 +36,9 @@ def richardson(values: Sequence[float]) -> tuple[float, float]:
     if d2 == 0.0 or d1 / d2 <= 0.0:
         return math.nan, c
     p = math.log2(d1 / d2)
+    lo, hi = ASYMPTOTIC_ORDERS
+    if not lo <= p <= hi:
+        return p, math.nan
     return p, c - d2 / (2.0 ** p - 1.0)
 
 

@@ -19,7 +19,7 @@ from msk_model.step_check import finer_steps, replay_at_finer_steps, richardson
 BURST = Path(__file__).resolve().parents[2] / "examples" / "extensor-burst.csv"
 
 
-@pytest.mark.parametrize("order", [1.0, 2.0, 0.5])
+@pytest.mark.parametrize("order", [1.0, 2.0, 0.75])
 def test_richardson_recovers_the_limit_and_order_of_a_power_law(order: float) -> None:
     values = [3.0 + 0.7 * (0.01 / 2 ** k) ** order for k in range(4)]
     p, limit = richardson(values)
@@ -59,3 +59,12 @@ def test_each_replay_is_the_models_own_simulation_at_its_step(model: JumpModel) 
         assert (r.com_y, r.com_vy, r.height, r.penalty_integral) == \
             (own.com_y, own.com_vy, own.height, own.penalty_integral)
     assert np.isfinite([r.height for r in results]).all()
+
+
+@pytest.mark.parametrize("values", [[1.0, 1.0001, 1.0003], [1.0, 1.1, 1.1001]])
+def test_an_order_outside_the_trusted_range_gives_no_limit(values: list[float]) -> None:
+    """Differences that grow (order -1) or collapse (order ~10) are not in the
+    asymptotic range: the order is reported, the limit is not (NaN)."""
+    p, limit = richardson(values)
+    assert math.isfinite(p) and not 0.5 <= p <= 4.0
+    assert math.isnan(limit)

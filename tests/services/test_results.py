@@ -306,3 +306,23 @@ def test_a_step_check_whose_replay_diverged_says_so() -> None:
         "objective_quarter_step_m": None})
     assert "no limit estimated: the replay at dt = 5e-05 s diverged" in html_parts[1]
     assert "30.000 cm at 0.2 ms" in html_parts[1] and "– cm at 0.05 ms" in html_parts[1]
+
+
+def test_a_step_check_outside_the_asymptotic_range_gives_no_limit(
+        model: JumpModel, run: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Replays whose scores move apart as the step shrinks (order -1): the orders are
+    reported, the limits and errors are None, and step_check says why."""
+    traj, ex, standing, _, _ = run
+    r = traj.result
+    fake = [dataclasses.replace(r, height=r.height + d) for d in (0.0, 1e-4, 3e-4)]
+    monkeypatch.setattr(results.step, "replay_at_finer_steps", lambda *a, **k: fake)
+    check = results.step_check_metrics(model, ex, equilibrium(model).state, t_end=0.6,
+                                       standing_com_height=standing, penalty_weight=1e-3)
+    assert check["step_check"].startswith("not in the asymptotic range (order -1.00")
+    assert check["step_order"] == pytest.approx(-1.0) and check["jump_step_order"] == \
+        pytest.approx(-1.0)
+    for key in ("objective_step_limit_m", "jump_height_step_limit_m",
+                "objective_step_error_m", "jump_height_step_error_m"):
+        assert check[key] is None, key
+    assert "no limit estimated: not in the asymptotic range" in \
+        results.step_check_html(check)[1]

@@ -35,6 +35,9 @@ def test_the_study_page_compares_every_variant(server: Server, page: Any) -> Non
     rows.first.wait_for()
     assert rows.count() == 2
     assert "0.06" in rows.nth(1).inner_text()
+    for i in range(2):  # each finished variant's jump in the step limit, a number in cm
+        limit = float(rows.nth(i).locator('[data-col="step-limit"]').inner_text())
+        assert 0.0 < limit < 100.0
     jump = page.locator('[data-plot="measure-jump-model.tau_rise_s"]')
     jump.locator("canvas").first.wait_for()
     page.locator('[data-plot="measure-liftoff-model.tau_rise_s"] canvas').first.wait_for()

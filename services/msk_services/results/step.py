@@ -21,6 +21,9 @@ from msk_model.step_check import finer_steps, replay_at_finer_steps, richardson
 
 STEP_LEVELS = 3
 """Replays at dt, dt/2 and dt/4."""
+LIMIT_KEYS = ("step_order", "jump_step_order", "objective_step_limit_m",
+              "jump_height_step_limit_m", "objective_step_error_m", "jump_height_step_error_m")
+"""The metrics extrapolated from the replays (None when not defined)."""
 
 
 def step_check_metrics(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
@@ -29,13 +32,15 @@ def step_check_metrics(model: JumpModel, excitations: Excitations, state0: np.nd
     """The step check's metrics, every one a scalar (JSON-ready; None where a value is
     not defined):
 
-    - ``step_check``: ``"ok"``, or why no limit was estimated (a replay diverged);
+    - ``step_check``: ``"ok"``, or why a limit is missing: a replay diverged, or the
+      differences do not yet shrink at a trusted order (``ASYMPTOTIC_ORDERS``), so that
+      one limit (or both) is None;
     - ``step_check_dt_s``: the solve's step (the result's own numbers are at it), and
       ``objective_at_step_m``, the objective there;
     - ``objective_half_step_m``, ``objective_quarter_step_m``, ``jump_height_half_step_m``,
       ``jump_height_quarter_step_m``: the objective (eq. 10 - eq. 11) and the jump at
       dt/2 and dt/4;
-    - ``step_order``: the objective's order of convergence (about 1);
+    - ``step_order``, ``jump_step_order``: the orders of convergence (about 1);
     - ``objective_step_limit_m``, ``jump_height_step_limit_m``: the limits;
     - ``objective_step_error_m``, ``jump_height_step_error_m``: the value at the solve's
       step less the limit (positive: the step overstates it).
@@ -55,13 +60,15 @@ def step_check_metrics(model: JumpModel, excitations: Excitations, state0: np.nd
         "jump_height_half_step_m": finite_or_none(jump[1]),
         "jump_height_quarter_step_m": finite_or_none(jump[2]),
     }
-    keys = ("step_order", "objective_step_limit_m", "jump_height_step_limit_m",
-            "objective_step_error_m", "jump_height_step_error_m")
     if diverged:
         out["step_check"] = f"the replay at dt = {diverged[0]:g} s diverged"
-        return {**out, **dict.fromkeys(keys)}
+        return {**out, **dict.fromkeys(LIMIT_KEYS)}
     order, obj_limit = richardson(obj)
-    _, jump_limit = richardson(jump)
-    out.update(zip(keys, (finite_or_none(order), obj_limit, jump_limit,
-                          obj[0] - obj_limit, jump[0] - jump_limit), strict=True))
+    jump_order, jump_limit = richardson(jump)
+    values = (order, jump_order, obj_limit, jump_limit, obj[0] - obj_limit,
+              jump[0] - jump_limit)
+    out.update(zip(LIMIT_KEYS, (finite_or_none(v) for v in values), strict=True))
+    if out["objective_step_limit_m"] is None or out["jump_height_step_limit_m"] is None:
+        out["step_check"] = (f"not in the asymptotic range (order {order:.2f} for the "
+                             f"objective, {jump_order:.2f} for the jump)")
     return out

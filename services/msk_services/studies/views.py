@@ -18,7 +18,7 @@ from msk_services.studies.store import WAITING, Study, StudyVariant
 
 KNEE_FLEXORS = ("HAMS", "GAS")  # the knee flexors with an onset in the metrics
 MEASURES = ("jump_height_m", "liftoff_time_s")
-RESULT_FIELDS = ("objective", "iterations", "peak_vgrf_n",
+RESULT_FIELDS = ("objective", "iterations", "peak_vgrf_n", "jump_height_step_limit_m",
                  *(f"onset_{m}_s" for m in KNEE_FLEXORS))
 DELETED = "deleted"
 

@@ -87,7 +87,7 @@ function summaryStats(s) {
 // The jump as the step goes to zero, and what the solve's step adds (results/step.py).
 function stepStat(s) {
   const err = s.jump_height_step_error_m;
-  const known = s.step_check === "ok" && err !== null && err !== undefined;
+  const known = err !== null && err !== undefined;
   const added = known ? `${err >= 0 ? "+" : "−"}${num(Math.abs(100 * err), 2)} cm` : "";
   return stat("Jump, step limit", known ? num(s.jump_height_step_limit_m, 3) : "–",
     known ? `m (the step adds ${added})` : (s.step_check ? "not estimated" : ""),

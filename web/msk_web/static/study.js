@@ -37,14 +37,18 @@ function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, de
 
 function variantsTable(study) {
   const params = study.parameters;
-  const head = ["#", ...params, "status", "iterations", "jump (cm)", "lift-off (s)", "job"];
+  const head = ["#", ...params, "status", "iterations", "jump (cm)", "step limit (cm)",
+    "lift-off (s)", "job"];
+  const cm = (x) => (x === null || x === undefined ? "–" : num(100 * x, 1));
   const body = study.variants.map((v) => h("tr", { "data-job": v.job_id },
     h("td", { class: "num" }, h("span", { class: "swatch",
       style: { borderColor: variantColor(v.position) } }), String(v.position)),
     ...params.map((p) => h("td", { class: "num" }, JSON.stringify(v.overrides[p] ?? null))),
     h("td", {}, badge(v.status)),
     h("td", { class: "num" }, `${v.iterations_done}/${v.max_iterations ?? "?"}`),
-    h("td", { class: "num" }, v.jump_height_m === null ? "–" : num(100 * v.jump_height_m, 1)),
+    h("td", { class: "num" }, cm(v.jump_height_m)),
+    h("td", { class: "num", "data-col": "step-limit",
+      title: "the jump as the step goes to zero (decision 0041)" }, cm(v.jump_height_step_limit_m)),
     h("td", { class: "num" }, cell(v.liftoff_time_s, 3)),
     h("td", {}, h("a", { href: `#/jobs/${v.job_id}` }, v.job_id))));
   return h("table", { class: "table", id: "variants-table" },
