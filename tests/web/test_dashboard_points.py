@@ -50,9 +50,9 @@ def test_workers_panel_shows_the_finished_jobs_totals(server: Server, page: Any)
     its = server.api("GET", f"/jobs/{job_id}/iterations")["items"]
     sims = sum(int(it["sims"]) for it in its)
     page.goto(f"{server.url}/#/jobs/{job_id}/progress")
-    totals = page.locator("#workers #job-totals")
-    totals.wait_for()
-    assert f"{sims} simulations in {len(its)} iterations" in totals.inner_text()
+    # the totals line follows the iterations as the event stream delivers them
+    want = f"{sims} simulations in {len(its)} iterations"
+    page.locator("#workers #job-totals", has_text=want).wait_for(timeout=10_000)
     page.locator("#workers .worker").first.wait_for()
     text = page.locator("#workers").inner_text()
     assert "0 done" not in text, text

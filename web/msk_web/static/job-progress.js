@@ -2,7 +2,7 @@
 // stream), the iterations table and the workers.
 
 import { finite } from "./job-format.js";
-import { pollWorkers } from "./job-workers.js";
+import { pollWorkers, refreshTotals } from "./job-workers.js";
 import { COLORS, linePlot } from "./plots.js";
 import { TERMINAL } from "./statuses.js";
 import { clear, duration, h, num, progressBar, sig, stat } from "./util.js";
@@ -133,6 +133,7 @@ export function addIteration(state, it) {
   job.last_objective = finite(it.objective);
   redrawLive(state);
   renderStats(state, it);
+  refreshTotals(state);
 }
 
 function eta(state) {

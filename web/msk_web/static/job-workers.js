@@ -44,6 +44,13 @@ function totalsLine(state) {
     + `${duration(t.sim_s)} simulating, ${duration(t.optimizer_s)} in the optimizer`);
 }
 
+/** Redraws a shown totals line from the iterations received so far: a finished job's
+ * iterations keep arriving on the event stream after the workers panel first drew it. */
+export function refreshTotals(state) {
+  const old = state.dom.workers.querySelector("#job-totals");
+  if (old) old.replaceWith(totalsLine(state));
+}
+
 /** Reads GET /workers into state.dom.workers (with the job's totals once it has ended). */
 export async function pollWorkers(state) {
   const el = state.dom.workers;
