@@ -29,8 +29,8 @@ from typing import Any
 from msk_model import ModelOptions, load_model, objective
 from msk_model.io import read_excitations
 from msk_model.posture import equilibrium, standing_com_height
-from msk_model.simulate import SimStatus, simulate
-from msk_model.step_check import richardson
+from msk_model.simulate import SimStatus
+from msk_model.step_check import finer_steps, replay_at_finer_steps, richardson
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_FILES = (ROOT / "examples" / "paper-solution.csv", ROOT / "examples" / "extensor-burst.csv")
@@ -38,24 +38,23 @@ T_END = 0.6  # s, as the paper's problem
 MEASURES = ("objective_m", "jump_height_m", "score_vcom_mps", "liftoff_time_s")
 
 
-def replay(path: Path, dt: float) -> dict[str, Any]:
-    """The measures of one replay of ``path`` at step ``dt``; raises on divergence."""
+def convergence(path: Path, dt: float, levels: int) -> dict[str, Any]:
+    """Replays at dt / 2^k, k < levels (``msk_model.step_check``), with each measure's
+    order, limit and errors; raises on divergence."""
     model = load_model(ModelOptions(timestep=dt))
     exc = read_excitations(path, model)
-    res = simulate(model, exc, equilibrium(model).state, t_end=T_END).result
-    if res.status == SimStatus.DIVERGED:
-        raise RuntimeError(f"{path.name} at dt={dt:g}: {res.message}")
     standing = standing_com_height(model)
-    return {"dt_s": dt,
-            "objective_m": objective.objective(res, standing),
-            "jump_height_m": objective.jump_height(res, standing),
-            "score_vcom_mps": res.com_vy,
-            "liftoff_time_s": res.liftoff_time}
-
-
-def convergence(path: Path, dt: float, levels: int) -> dict[str, Any]:
-    """Replays at dt / 2^k, k < levels, with each measure's order, limit and errors."""
-    rows = [replay(path, dt / 2 ** k) for k in range(levels)]
+    results = replay_at_finer_steps(model, exc, equilibrium(model).state, t_end=T_END,
+                                    levels=levels)
+    rows = []
+    for step, res in zip(finer_steps(dt, levels), results, strict=True):
+        if res.status == SimStatus.DIVERGED:
+            raise RuntimeError(f"{path.name} at dt={step:g}: {res.message}")
+        rows.append({"dt_s": step,
+                     "objective_m": objective.objective(res, standing),
+                     "jump_height_m": objective.jump_height(res, standing),
+                     "score_vcom_mps": res.com_vy,
+                     "liftoff_time_s": res.liftoff_time})
     summary: dict[str, Any] = {}
     for m in MEASURES:
         vals = [r[m] for r in rows]

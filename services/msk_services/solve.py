@@ -199,8 +199,8 @@ class JumpSolution:
         (``results.step_check_metrics``: the objective and jump at 2x and 4x the steps)."""
         p = self.problem
         check = step_check_metrics(
-            p.model, Excitations(p.node_times, self.node_excitations), p.equilibrium_state,
-            t_end=self.spec.time_limit_s, standing_com_height=p.standing_height,
+            self.model, Excitations(p.node_times, self.node_excitations), p.equilibrium_state,
+            t_end=self.spec.time_limit_s, standing_com_height=self.standing_com_height_m,
             penalty_weight=self.spec.penalty_weight)
         return {**jump_metrics(self.model, self.trajectory, self.standing_com_height_m),
                 **check}

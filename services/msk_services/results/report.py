@@ -164,8 +164,7 @@ def step_check_html(metrics: Mapping[str, Any]) -> list[str]:
     err_j = metrics.get("jump_height_step_error_m")
     lim_j = metrics.get("jump_height_step_limit_m")
     err_o = metrics.get("objective_step_error_m")
-    order_text = "not in the asymptotic range" if order is None else f"order {order:.2f}"
-    return [head, f"<p>Objective {html.escape(at)} ({order_text}). The solve's step adds "
+    return [head, f"<p>Objective {html.escape(at)} (order {order:.2f}). The solve's step adds "
                   f"<b>{_signed_cm(err_o)}</b> to the objective and {_signed_cm(err_j)} to "
                   f"the jump: in the limit of a vanishing step the jump is "
                   f"<b>{_num(lim_j, 100.0, 2)} cm</b> (Richardson extrapolation; "
