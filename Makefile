@@ -4,16 +4,28 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install browser run test test-fast lint typecheck contracts unit unit-fast bench validate clean
+.PHONY: install lock browser run test test-fast lint typecheck contracts unit unit-fast bench validate clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# constraints.txt pins every dependency to the set the suite last passed with
+# (docs/decisions/0043-pinned-dependencies.md); `make lock` moves it to today's releases.
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet -c constraints.txt -e '.[dev]'
 	$(PY) -c "from msk_model import native; print('compiled core:', native.build())"
 	touch $(STAMP)
+
+lock:
+	rm -rf .venv-lock
+	$(PYTHON) -m venv .venv-lock
+	.venv-lock/bin/python -m pip install --quiet --upgrade pip
+	.venv-lock/bin/python -m pip install --quiet -e '.[dev]'
+	{ sed -n '/^#/p' constraints.txt; .venv-lock/bin/python -m pip freeze --exclude-editable; } > constraints.lock
+	mv constraints.lock constraints.txt
+	rm -rf .venv-lock
+	@echo "constraints.txt moved to today's releases: run make test before committing it"
 
 # Debian's Chromium for the dashboard tests (Playwright drives it; browser downloads fail here).
 browser:

@@ -6,7 +6,7 @@ FROM python:3.11-slim-bookworm AS build
 RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev \
     && rm -rf /var/lib/apt/lists/*
 WORKDIR /src
-COPY pyproject.toml README.md ./
+COPY pyproject.toml README.md constraints.txt ./
 COPY model model
 COPY services services
 COPY worker worker
@@ -15,7 +15,7 @@ COPY web web
 COPY cli cli
 COPY pyapi pyapi
 RUN python -m venv /opt/msk/venv \
-    && /opt/msk/venv/bin/pip install --no-cache-dir '.[monitoring]'
+    && /opt/msk/venv/bin/pip install --no-cache-dir -c constraints.txt '.[monitoring]'
 ENV MSK_NATIVE_CACHE=/opt/msk/native
 RUN /opt/msk/venv/bin/python -c "from msk_model import native; print(native.build())"
 

@@ -219,7 +219,8 @@ def _bfgs(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:
     sr = float(s @ r)
     if sr <= 1e-300:
         return B
-    return B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / sr
+    updated: np.ndarray = B - np.outer(Bs, Bs) / sBs + np.outer(r, r) / sr
+    return updated
 
 
 def _predicted_decrease(state: SQPState, p: np.ndarray, mu: float) -> float:

@@ -69,6 +69,27 @@ def test_the_image_holds_every_package_and_builds_the_core() -> None:
     assert re.search(r"^USER (?!root)\w+", dockerfile, re.M)
 
 
+def test_every_install_pins_the_tested_versions() -> None:
+    """make install and the image both install under constraints.txt, which pins each of
+    pyproject's dependencies (with its extras' packages) to one version."""
+    pins = {}
+    for line in (ROOT / "constraints.txt").read_text().splitlines():
+        if line and not line.startswith("#"):
+            name, _, version = line.partition("==")
+            assert version, f"constraints.txt: {line!r} is not name==version"
+            pins[re.sub(r"[-_.]+", "-", name).lower()] = version
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    wanted = pyproject["project"]["dependencies"] + pyproject["project"][
+        "optional-dependencies"]["dev"]
+    for requirement in wanted:
+        name = re.match(r"[A-Za-z0-9_.-]+", requirement)
+        assert name and re.sub(r"[-_.]+", "-", name.group(0)).lower() in pins, requirement
+    dockerfile = (ROOT / "deploy" / "Dockerfile").read_text()
+    assert re.search(r"^COPY .*constraints\.txt", dockerfile, re.M)
+    assert "pip install --no-cache-dir -c constraints.txt" in dockerfile
+    assert "-c constraints.txt -e '.[dev]'" in (ROOT / "Makefile").read_text()
+
+
 def _render(overrides: dict[str, Any] | None = None) -> dict[str, list[dict[str, Any]]]:
     """Objects by kind/name: helm's rendering where helm is installed."""
     helm = shutil.which("helm")
