@@ -110,8 +110,9 @@ class ReferenceRHS:
     """dx/dt of x = [qpos, qvel, a, F] with the ground anchors of ``state0`` held fixed."""
 
     def __init__(self, model: JumpModel, state0: np.ndarray, excitations: Excitations) -> None:
-        if model.options.implicit_force:
-            raise ValueError("the reference needs a model with implicit_force=False")
+        if model.options.implicit_force or model.options.early_muscle_force:
+            raise ValueError("the reference needs a model with implicit_force=False and "
+                             "early_muscle_force=False (qacc of the state's own forces)")
         self.model = model
         self.mj = model.mj
         self.d = mujoco.MjData(model.mj)
@@ -215,8 +216,9 @@ def reference(model: JumpModel, state0: np.ndarray, excitations: Excitations,
     """Integrate the reference from ``state0`` at t = 0, piecewise between excitation
     nodes (the ramp has kinks there), and check the no-sliding condition every
     ``check_dt`` seconds."""
-    ref_model = model if not model.options.implicit_force else load_model(
-        replace(model.options, implicit_force=False))
+    ref_model = model if not (model.options.implicit_force or model.options.early_muscle_force
+                              ) else load_model(replace(model.options, implicit_force=False,
+                                                        early_muscle_force=False))
     rhs = ReferenceRHS(ref_model, state0, excitations)
     t_end = float(t_eval[-1])
     cuts = [0.0, *[float(t) for t in excitations.times if 0.0 < t < t_end], t_end]

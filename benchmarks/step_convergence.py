@@ -14,7 +14,7 @@ near 1; a p far from 1 means the differences are not yet in the asymptotic range
 limit is not to be trusted.
 
 Run: ``PYTHONPATH=model .venv/bin/python benchmarks/step_convergence.py [--json]
-[--levels 4] [FILE ...]`` (default: examples/paper-solution.csv and
+[--levels 4] [--late-force] [FILE ...]`` (default: examples/paper-solution.csv and
 examples/extensor-burst.csv; about 30 s on one core). See docs/results.md, "Step size".
 """
 
@@ -38,10 +38,12 @@ T_END = 0.6  # s, as the paper's problem
 MEASURES = ("objective_m", "jump_height_m", "score_vcom_mps", "liftoff_time_s")
 
 
-def convergence(path: Path, dt: float, levels: int) -> dict[str, Any]:
+def convergence(path: Path, dt: float, levels: int, *, early_muscle_force: bool = True
+                ) -> dict[str, Any]:
     """Replays at dt / 2^k, k < levels (``msk_model.step_check``), with each measure's
-    order, limit and errors; raises on divergence."""
-    model = load_model(ModelOptions(timestep=dt))
+    order, limit and errors; raises on divergence. ``early_muscle_force=False``: the step
+    applies the muscle forces of its start, as before decision 0042."""
+    model = load_model(ModelOptions(timestep=dt, early_muscle_force=early_muscle_force))
     exc = read_excitations(path, model)
     standing = standing_com_height(model)
     results = replay_at_finer_steps(model, exc, equilibrium(model).state, t_end=T_END,
@@ -85,11 +87,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dt", type=float, default=ModelOptions().timestep,
                     help="the coarsest step, s (default: the model's)")
     ap.add_argument("--levels", type=int, default=4, help="steps dt / 2^k, k < levels (>= 3)")
+    ap.add_argument("--late-force", action="store_true",
+                    help="apply the muscle forces of the step's start (before decision 0042)")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     if args.levels < 3:
         ap.error("--levels must be at least 3")
-    results = [convergence(f, args.dt, args.levels) for f in args.files]
+    results = [convergence(f, args.dt, args.levels, early_muscle_force=not args.late_force)
+               for f in args.files]
     if args.json:
         json.dump(results, sys.stdout, indent=2)
         print()

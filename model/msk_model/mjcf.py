@@ -274,7 +274,8 @@ def build_mjcf(options: ModelOptions | None = None, *, paths: dict[str, Any] | N
         dynprm = [prm[k] for k in layout.DYNPRM]
         ET.SubElement(act, "general", name=name, tendon=name, dyntype="user", actdim="2",
                       gaintype="fixed", gainprm="-1" if options.muscles else "0",
-                      biastype="none", ctrlrange="0 1", dynprm=_fmt(dynprm))
+                      biastype="none", ctrlrange="0 1", dynprm=_fmt(dynprm),
+                      actearly="true" if options.early_muscle_force else "false")
     if not bare:
         ET.SubElement(act, "general", name=GROUND_ACTUATOR, joint="pelvis_tx", gear="0",
                       dyntype="user", actdim=str(2 * MAX_SPRINGS), gaintype="fixed", gainprm="0",

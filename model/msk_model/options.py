@@ -47,6 +47,10 @@ class ModelOptions:
     mtp_damping: float = 2.0
     muscles: bool = True  # False: muscles transmit no force (their states still evolve)
     implicit_force: bool = True  # linearly implicit update of the stiff force state
+    # the step applies each muscle's force at the step's end, which the core computes
+    # anyway (MuJoCo's actearly; docs/decisions/0042-early-muscle-force.md); False: the
+    # force at the step's start, as before
+    early_muscle_force: bool = True
     # backward Euler for the ground springs' velocity terms: dampers, friction limit, no-pull
     # clip (docs/decisions/0020-stability.md); False: explicit at the step's start
     implicit_ground_damping: bool = True

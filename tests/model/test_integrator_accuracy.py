@@ -146,7 +146,8 @@ def test_reference_rhs_is_the_models_rhs(model: JumpModel) -> None:
     force act_dot is dF/dt at the activation one implicit step ahead, and its activation
     act_dot tends to eq. 7 as the step shrinks."""
     dt = 1e-6
-    m = load_model(replace(model.options, implicit_force=False, timestep=dt))
+    m = load_model(replace(model.options, implicit_force=False, early_muscle_force=False,
+                           timestep=dt))
     state0 = ia.squat_state(model)
     rhs = ia.ReferenceRHS(m, state0, ia.push_excitations(model, state0))
     x = rhs.pack(state0)

@@ -67,9 +67,12 @@ def test_the_score_is_eq_10_at_the_clear_instant(model: JumpModel, jumps: dict) 
     assert r.clear_time is not None and r.liftoff_time is not None
     assert r.score_height() == pytest.approx(
         r.com_y + max(r.com_vy, 0.0) ** 2 / (2 * G) - r.discounted, abs=1e-12)
-    # between lift-off (total force < 1 N) and the clear instant almost nothing is pushed,
-    # and the step's drift of H there is a few um of either sign (0021)
-    assert abs(r.discounted) < 1e-5
+    # between lift-off (total force < 1 N) and the clear instant almost nothing is pushed;
+    # under gravity alone semi-implicit Euler moves H by -g dt^2 / 2 a step (0021), so
+    # |S| is that drift over the interval and a few um of sub-newton push
+    dt = model.options.timestep
+    drift = G * dt / 2 * (r.clear_time - r.liftoff_time)
+    assert abs(r.discounted) < drift + 5e-6
     assert r.score_height() - standing_com_height(model) > 0.1
 
 

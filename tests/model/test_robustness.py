@@ -140,7 +140,8 @@ def test_spring_forces_are_their_law_at_the_velocity_the_step_reaches(
 
 def test_state_forces_are_the_equations_of_motion() -> None:
     """With MSK_U_STATE_FORCES set the core gives eqs. 1-3 at the state's own velocities
-    (what statics and a reference ODE need); at rest in the squat both kinds agree."""
+    (what statics and a reference ODE need); at rest in the squat, under the excitations
+    that hold its activations, both kinds agree."""
     model = load_model()
     mj = model.mj
     eq = equilibrium(model)
@@ -150,6 +151,7 @@ def test_state_forces_are_the_equations_of_motion() -> None:
         d = mujoco.MjData(mj)
         d.userdata[U_STATE_FORCES] = flag
         d.qpos[:], d.qvel[:], d.act[:] = eq.state[:nq], 0.0, eq.state[nq + nv:]
+        d.ctrl[: model.nmuscle] = eq.activations  # u = a: no muscle force changes over a step
         mujoco.mj_forward(mj, d)
         forces[flag] = np.array(d.userdata[20:50])
         d.qvel[:] = 0.1  # moving: the step's forces differ from the state's

@@ -80,9 +80,10 @@ def test_a_shift_of_the_freeze_step_does_not_move_the_score() -> None:
     """The score freezes at a discrete step (the feet have cleared, w = 0), and the
     semi-implicit step lets H = y + vy^2/2g drift by a few um a step in flight. A fine scan
     of one excitation across a one-step shift of the freeze must show no jump there: on the
-    committed optimum of 2026-12-17 this scan crosses the shift from step 1351 to 1352, where
-    the former discount (ground force only) jumped by 11.3 um (now 0.04 um), a slope of 0.01
-    to a forward difference of 1e-3 (docs/decisions/0021-objective.md)."""
+    committed optimum of 2026-12-17 this scan crossed the shift from step 1351 to 1352, where
+    the former discount (ground force only) jumped by 11.3 um (then 0.04 um), a slope of 0.01
+    to a forward difference of 1e-3 (docs/decisions/0021-objective.md); on that of
+    2026-12-23 it crosses 1350 to 1351 (second differences up to 0.05 um)."""
     spec = variant("paper")
     problem = JumpProblem(spec)
     x = optimum(problem)

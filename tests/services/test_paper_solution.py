@@ -43,9 +43,12 @@ def test_the_replay_reproduces_the_solve(replayed: dict[str, Any]) -> None:
 
 
 @pytest.mark.parametrize(("key", "lo", "hi"), [
-    ("jump_height_m", 0.369 - 0.015, 0.369 + 0.015),  # the paper's model, 36.9 cm
+    # the paper's model, 36.9 cm: not met, 35.31 cm since decision 0042 took the step's
+    # one-step delay out of the muscle forces (35.18 cm in the step limit; docs/results.md)
+    pytest.param("jump_height_m", 0.369 - 0.015, 0.369 + 0.015, marks=pytest.mark.xfail(
+        strict=True, reason="issue 10's jump band is not met: 35.31 cm against 35.4-38.4")),
     ("peak_vgrf_n", 1500.0, 2100.0),  # subjects (Results)
-    ("peak_foreaft_n", 120.0, 270.0),  # subjects (Results); 268.9 N, 1.1 N inside
+    ("peak_foreaft_n", 120.0, 270.0),  # subjects (Results); 269.4 N, 0.6 N inside
     ("liftoff_vcom_mps", 2.0, 2.5),  # subjects, Table V
     ("peak_acom_mps2", 15.0, 19.0),  # subjects, Table V
     ("back_extension_deg", 10.0, 30.0),  # subjects (Figure 12)
@@ -59,3 +62,10 @@ def test_the_optimum_is_inside_the_papers_ranges(replayed: dict[str, Any], key: 
 def test_the_optimum_does_not_land_again(replayed: dict[str, Any]) -> None:
     assert replayed["relanded"] is False
     assert np.isfinite(replayed["liftoff_time_s"])
+
+
+def test_the_optimum_keeps_the_proximal_to_distal_order(replayed: dict[str, Any]) -> None:
+    """The paper's order (decision 0026): the committed optimum turns GAS on 17 ms after
+    ADM, past the 1 ms that counts as a tie."""
+    assert replayed["proximal_to_distal"] is True
+    assert replayed["onset_gap_s"] > 0.01

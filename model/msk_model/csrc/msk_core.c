@@ -6,7 +6,8 @@
  * State held by MuJoCo: each muscle actuator has act = [a, F]; the ground actuator's act
  * holds the spring anchors [x0, z0] per spring. The integrator is MuJoCo's semi-implicit
  * Euler; act_dot is chosen so that one Euler step of act gives the updates of
- * msk_muscle.c and msk_ground.c.
+ * msk_muscle.c and msk_ground.c. Muscle actuators are actearly: the step applies the
+ * force one step ahead (docs/decisions/0042-early-muscle-force.md).
  */
 #include "msk_internal.h"
 

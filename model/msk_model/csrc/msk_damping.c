@@ -9,8 +9,9 @@
 
 /* The generalized force of everything but the ground springs that MuJoCo's Euler step
  * applies: passive (joint damping and stiffness, ligaments: qfrc_passive so far), applied
- * and muscle forces, less the bias (gravity, Coriolis; MuJoCo computes it only after the
- * passive forces). */
+ * and muscle forces (each the force the step applies: with actearly, that one step ahead;
+ * docs/decisions/0042), less the bias (gravity, Coriolis; MuJoCo computes it only after
+ * the passive forces). */
 static void other_forces(const mjModel* m, mjData* d, mjtNum* f) {
   int nv = m->nv;
   mj_rne(m, d, 0, f);
@@ -18,8 +19,7 @@ static void other_forces(const mjModel* m, mjData* d, mjtNum* f) {
   const mjtNum* c = core(m);
   int nmus = (int)c[MSK_C_NMUSCLE], mus0 = (int)c[MSK_C_MUSCLE0];
   for (int id = mus0; id < mus0 + nmus; id++) {
-    double force = m->actuator_gainprm[id * mjNGAIN] *
-                   d->act[m->actuator_actadr[id] + m->actuator_actnum[id] - 1];
+    double force = m->actuator_gainprm[id * mjNGAIN] * msk_muscle_applied_force(m, d, id);
     if (force == 0.0) continue;
     int adr = d->moment_rowadr[id];
     for (int k = 0; k < d->moment_rownnz[id]; k++)

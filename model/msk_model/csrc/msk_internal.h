@@ -33,6 +33,9 @@ static inline double exp_clamped(const mjModel* m, double x) {
 
 /* act_dot of a muscle actuator (eqs. 6-7); returns that of its force */
 mjtNum msk_muscle_dyn(const mjModel* m, const mjData* d, int id);
+/* the tendon force MuJoCo's Euler step applies for muscle id: the state's, or for an
+ * actearly actuator (outside statics) the force one step ahead, as msk_muscle_dyn sets it */
+double msk_muscle_applied_force(const mjModel* m, const mjData* d, int id);
 
 /* ------------------------------ msk_ground.c ------------------------------ */
 

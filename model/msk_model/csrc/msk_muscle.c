@@ -133,7 +133,9 @@ MSK_API double msk_isometric_force(const mjModel* m, int id, double a, double lm
 
 /* ------------------------------- eqs. 6-7 --------------------------------- */
 
-mjtNum msk_muscle_dyn(const mjModel* m, const mjData* d, int id) {
+/* the activation and force of muscle id one step ahead of the state (eqs. 6-7) */
+static void muscle_update(const mjModel* m, const mjData* d, int id, double* a_next,
+                          double* F_next) {
   const mjtNum* p = m->actuator_dynprm + id * mjNDYN;
   int adr = m->actuator_actadr[id];
   double dt = m->opt.timestep;
@@ -154,9 +156,33 @@ mjtNum msk_muscle_dyn(const mjModel* m, const mjData* d, int id) {
   double F_new = F + dt * f;
   if (p[MSK_P_IMPLICIT] != 0.0 && J < 0.0) F_new = F + dt * f / (1.0 - dt * J);
   if (F_new < 0.0) F_new = 0.0;
+  *a_next = a_new;
+  *F_next = F_new;
+}
 
+/* in statics (MSK_U_STATE_FORCES) an early muscle applies the state's own force */
+static int applies_state_force(const mjModel* m, const mjData* d, int id) {
+  return m->actuator_actearly[id] && d->userdata[MSK_U_STATE_FORCES] != 0.0;
+}
+
+mjtNum msk_muscle_dyn(const mjModel* m, const mjData* d, int id) {
+  int adr = m->actuator_actadr[id];
+  double dt = m->opt.timestep;
+  double a_new, F_new;
+  muscle_update(m, d, id, &a_new, &F_new);
   mjtNum* adot = d->act_dot + adr;
-  adot[0] = (a_new - a) / dt;
-  adot[1] = (F_new - F) / dt;
+  adot[0] = (a_new - d->act[adr]) / dt;
+  adot[1] = applies_state_force(m, d, id) ? 0.0 : (F_new - d->act[adr + 1]) / dt;
   return adot[1];
+}
+
+double msk_muscle_applied_force(const mjModel* m, const mjData* d, int id) {
+  int adr = m->actuator_actadr[id];
+  double F = d->act[adr + 1];
+  if (!m->actuator_actearly[id] || applies_state_force(m, d, id)) return F;
+  double a_new, F_new;
+  muscle_update(m, d, id, &a_new, &F_new);
+  /* MuJoCo's next activation of an Euler step, act + dt act_dot, to the bit */
+  double dt = m->opt.timestep;
+  return F + ((F_new - F) / dt) * dt;
 }
