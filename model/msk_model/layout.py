@@ -15,6 +15,8 @@ MAGIC = 7357.0  # numeric "msk_core"[0]: marks a model the callbacks act on
 VERSION = 1
 MAX_SPRINGS = 10
 MAX_LIGAMENTS = 17
+MAX_MUSCLES = 64
+MUSCLE_NEXT_ROW = 8  # a muscle update's inputs (a, F, u, lmt, vmt, dt) and result (a+, F+)
 LIGAMENT_ROW = 7  # per ligament: dof K1 K2 K3 K4 theta1 theta2 (eq. 4)
 SAVE_EXTRA = 3  # saved-state rows: time, penalty so far, peak force so far, then the state
 
@@ -50,6 +52,7 @@ USERDATA_SECTIONS: tuple[tuple[str, int], ...] = (
     ("fy", 1),  # total vertical ground force
     ("fy_elastic", 1),  # its elastic part
     ("state_forces", 1),  # set to 1: the ground forces of the state itself, not of a step
+    ("muscle_next", MUSCLE_NEXT_ROW * MAX_MUSCLES),  # each muscle's update, computed once
 )
 USERDATA = _offsets(USERDATA_SECTIONS)
 NUSERDATA = USERDATA["size"]
@@ -66,6 +69,7 @@ def expected() -> dict[str, int]:
     out |= {f"userdata.{k}": v for k, v in USERDATA.items()}
     out |= {f"dynprm.{k}": v for k, v in DYNPRM_INDEX.items()}
     out |= {"const.max_spring": MAX_SPRINGS, "const.max_lig": MAX_LIGAMENTS,
+            "const.max_muscle": MAX_MUSCLES, "const.muscle_next_row": MUSCLE_NEXT_ROW,
             "const.lig_row": LIGAMENT_ROW, "const.save_extra": SAVE_EXTRA,
             "const.version": VERSION, "const.magic": int(MAGIC)}
     return out

@@ -54,3 +54,24 @@ def test_statics_applies_the_states_own_force(model: JumpModel) -> None:
     assert np.all(d.act_dot[adr + 1] == 0.0)
     assert np.any(d.act_dot[adr] != 0.0)  # activations still follow eq. 7
     assert equilibrium(model).residual < 1e-6
+
+
+def test_a_stage_skipped_by_the_caller_cannot_leave_a_stale_update(model: JumpModel) -> None:
+    """The update is computed once a step and reused by the actuation stage while its
+    inputs are the same (decision 0042). mjd_transitionFD changes ctrl and act and skips
+    the passive stage: the muscles' actuation must then see the new inputs, to the bit of
+    a full mj_forward."""
+    mj = model.mj
+    d = _moving_squat(model)
+    adr = np.asarray(model.muscle_act_adr)
+    d.ctrl[: model.nmuscle] = 0.2
+    d.act[adr + 1] *= 1.01
+    mujoco.mj_forwardSkip(mj, d, mujoco.mjtStage.mjSTAGE_VEL, 0)
+    skipped = np.array(d.act_dot), _applied(model, d)
+    fresh = mujoco.MjData(mj)
+    fresh.qpos[:], fresh.qvel[:], fresh.act[:] = d.qpos, d.qvel, d.act
+    fresh.ctrl[:] = d.ctrl
+    mujoco.mj_forward(mj, fresh)
+    muscles = np.concatenate([adr, adr + 1])  # the ground anchors' act_dot comes from the
+    np.testing.assert_array_equal(skipped[0][muscles], fresh.act_dot[muscles])  # skipped stage
+    np.testing.assert_array_equal(skipped[1], _applied(model, fresh))

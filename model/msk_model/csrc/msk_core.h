@@ -52,7 +52,13 @@
  * motion have them in continuous time (static equilibrium, a reference ODE); 0, the
  * default: the forces the semi-implicit step applies (docs/decisions/0020-stability.md) */
 #define MSK_U_STATE_FORCES (MSK_U_FY_ELASTIC + 1)
-#define MSK_NUSERDATA (MSK_U_STATE_FORCES + 1)
+/* per muscle: the inputs of its update (a, F, u, lmt, vmt, dt) and the update (a+, F+),
+ * so that the ground's implicit step and the actuation stage compute it once a step
+ * (msk_muscle.c; docs/decisions/0042-early-muscle-force.md) */
+#define MSK_MAX_MUSCLE 64
+#define MSK_MUSCLE_NEXT_ROW 8
+#define MSK_U_MUSCLE_NEXT (MSK_U_STATE_FORCES + 1)
+#define MSK_NUSERDATA (MSK_U_MUSCLE_NEXT + MSK_MUSCLE_NEXT_ROW * MSK_MAX_MUSCLE)
 
 /* muscle dynprm layout */
 #define MSK_P_F0 0

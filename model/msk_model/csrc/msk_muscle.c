@@ -160,6 +160,31 @@ static void muscle_update(const mjModel* m, const mjData* d, int id, double* a_n
   *F_next = F_new;
 }
 
+/* the update of muscle id, computed once per set of inputs: the ground's implicit step
+ * asks for it in the passive stage and the actuation stage reuses it. The inputs are
+ * compared bit for bit, so a caller that changes ctrl, act or the step between the stages
+ * (mjd_transitionFD skips the passive stage) gets a fresh update; a NaN never matches. */
+static void muscle_next(const mjModel* m, const mjData* d, int id, double* a_next,
+                        double* F_next) {
+  int i = id - (int)core(m)[MSK_C_MUSCLE0];
+  if (i < 0 || i >= MSK_MAX_MUSCLE) {
+    muscle_update(m, d, id, a_next, F_next);
+    return;
+  }
+  int adr = m->actuator_actadr[id];
+  const double key[6] = {d->act[adr], d->act[adr + 1], d->ctrl[id], d->actuator_length[id],
+                         d->actuator_velocity[id], m->opt.timestep};
+  mjtNum* row = d->userdata + MSK_U_MUSCLE_NEXT + MSK_MUSCLE_NEXT_ROW * i;
+  int same = 1;
+  for (int k = 0; k < 6; k++) same &= row[k] == key[k];
+  if (!same) {
+    muscle_update(m, d, id, &row[6], &row[7]);
+    for (int k = 0; k < 6; k++) row[k] = key[k];
+  }
+  *a_next = row[6];
+  *F_next = row[7];
+}
+
 /* in statics (MSK_U_STATE_FORCES) an early muscle applies the state's own force */
 static int applies_state_force(const mjModel* m, const mjData* d, int id) {
   return m->actuator_actearly[id] && d->userdata[MSK_U_STATE_FORCES] != 0.0;
@@ -169,7 +194,7 @@ mjtNum msk_muscle_dyn(const mjModel* m, const mjData* d, int id) {
   int adr = m->actuator_actadr[id];
   double dt = m->opt.timestep;
   double a_new, F_new;
-  muscle_update(m, d, id, &a_new, &F_new);
+  muscle_next(m, d, id, &a_new, &F_new);
   mjtNum* adot = d->act_dot + adr;
   adot[0] = (a_new - d->act[adr]) / dt;
   adot[1] = applies_state_force(m, d, id) ? 0.0 : (F_new - d->act[adr + 1]) / dt;
@@ -181,7 +206,7 @@ double msk_muscle_applied_force(const mjModel* m, const mjData* d, int id) {
   double F = d->act[adr + 1];
   if (!m->actuator_actearly[id] || applies_state_force(m, d, id)) return F;
   double a_new, F_new;
-  muscle_update(m, d, id, &a_new, &F_new);
+  muscle_next(m, d, id, &a_new, &F_new);
   /* MuJoCo's next activation of an Euler step, act + dt act_dot, to the bit */
   double dt = m->opt.timestep;
   return F + ((F_new - F) / dt) * dt;
