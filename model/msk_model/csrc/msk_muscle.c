@@ -4,7 +4,9 @@
  * Each muscle actuator's act is [a, F]: activation and musculotendon force (the tendon
  * force; the actuator force is gain * F with gain -1: a tendon pulls). act_dot is chosen
  * so that one Euler step of act gives an exact update of the activation and a linearly
- * implicit (Rosenbrock-Euler) update of the stiff force state.
+ * implicit (Rosenbrock-Euler) update of the stiff force state. The actuators are actearly:
+ * the step applies the force one step ahead, which msk_muscle_applied_force also gives the
+ * ground's implicit step (docs/decisions/0042-early-muscle-force.md).
  */
 #include "msk_internal.h"
 
@@ -163,7 +165,9 @@ static void muscle_update(const mjModel* m, const mjData* d, int id, double* a_n
 /* the update of muscle id, computed once per set of inputs: the ground's implicit step
  * asks for it in the passive stage and the actuation stage reuses it. The inputs are
  * compared bit for bit, so a caller that changes ctrl, act or the step between the stages
- * (mjd_transitionFD skips the passive stage) gets a fresh update; a NaN never matches. */
+ * (mjd_transitionFD skips the passive stage) gets a fresh update; a NaN never matches.
+ * The model's parameters are not in the key: nothing here edits actuator_dynprm in place,
+ * and a caller that did would have to clear the mjData's userdata. */
 static void muscle_next(const mjModel* m, const mjData* d, int id, double* a_next,
                         double* F_next) {
   int i = id - (int)core(m)[MSK_C_MUSCLE0];
