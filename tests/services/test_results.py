@@ -326,3 +326,23 @@ def test_a_step_check_outside_the_asymptotic_range_gives_no_limit(
         assert check[key] is None, key
     assert "no limit estimated: not in the asymptotic range" in \
         results.step_check_html(check)[1]
+
+
+def test_a_dip_before_the_push_is_measured_and_named(model: JumpModel, run: Any) -> None:
+    """countermovement_m is how far the COM sank below its start before lift-off: about 0
+    for the burst, which only rises, and centimetres when every muscle relaxes for 0.15 s
+    before the burst; the report names the dip."""
+    traj, _, _, out, m = run
+    k = liftoff_frame(traj)
+    assert m["countermovement_m"] == pytest.approx(
+        max(traj.com[0, 1] - traj.com[: k + 1, 1].min(), 0.0), abs=1e-15)
+    assert m["countermovement_m"] < 2e-3
+    assert "did not sink below its start" in (out / "report.html").read_text()
+    times = np.array([0.0, 0.15, 0.2, 0.6])
+    values = np.full((4, model.nmuscle), 0.01)
+    on = [j for j, n in enumerate(model.muscle_names) if n[:-2] in EXTENSORS]
+    values[2:, on] = 0.8
+    dip = simulate(model, Excitations(times, values), equilibrium(model).state, t_end=0.6)
+    dm = results.jump_metrics(model, dip, standing_com_height(model))
+    assert dm["countermovement_m"] > 0.01
+    assert "<b>Countermovement</b>" in results.countermovement_text(dm["countermovement_m"])

@@ -255,6 +255,7 @@ def test_compare_two_jobs(server: Server, page: Any) -> None:
     select = page.locator("#compare-select")
     select.wait_for()
     assert "renewed contact" in page.locator('[data-stat="relanded"]').inner_text().lower()
+    assert "squat jump" in page.locator('[data-stat="countermovement"]').inner_text()
     step = page.locator('[data-stat="step-limit"]')
     assert "the step adds" in step.inner_text()
     assert float(step.locator(".val").inner_text()) > 0.0  # the jump in the step limit, m

@@ -31,6 +31,7 @@ from msk_services.results.paper import (
 )
 from msk_services.results.report import (
     comparison_rows,
+    countermovement_text,
     renewed_contact_text,
     step_check_html,
     write_report,
@@ -40,7 +41,8 @@ from msk_services.results.step import STEP_LEVELS, step_check_metrics
 __all__ = [
     "ANGLE_FIGURES", "DISTAL", "EXPORTS", "ONSET_MIN_PEAK", "ONSET_MUSCLES", "ONSET_TIE_S", "PAPER",
     "PROXIMAL", "STEP_LEVELS", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue",
-    "SpringEvent", "comparison_rows", "export_texts", "grf_labels", "jsonable", "jump_metrics",
+    "SpringEvent", "comparison_rows", "countermovement_text", "export_texts", "grf_labels",
+    "jsonable", "jump_metrics",
     "keep_extremes", "onset_time", "read_storage", "renewed_contact_text", "spring_events",
     "step_check_html", "step_check_metrics", "write_all", "write_excitations_csv",
     "write_exports", "write_mot", "write_outputs", "write_report", "write_sto",

@@ -67,7 +67,17 @@ def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
         "reland_peak_vgrf_n": float(r.reland_peak_vgrf) if r.relanded else None,
         "clear_time_s": r.clear_time,
         "discounted_m": float(r.discounted),
+        "countermovement_m": countermovement_depth(traj, k),
     }
+
+
+def countermovement_depth(traj: Trajectory, k: int) -> float:
+    """How far (m, >= 0) the centre of mass sank below its height at the first frame before
+    frame ``k`` (lift-off): 0 for a squat jump that only rises, the paper's task and its
+    subjects' protocol (they jumped from a static squat). The paper's problem does not
+    forbid a dip, and from some starts the optimum takes one (docs/results.md)."""
+    y = traj.com[: k + 1, 1]
+    return float(max(y[0] - np.min(y), 0.0))
 
 
 def _onsets(model: JumpModel, traj: Trajectory, fraction: float) -> dict[str, Any]:
@@ -113,7 +123,8 @@ def jump_metrics(model: JumpModel, traj: Trajectory, standing_com_height: float,
     flexion, knee and ankle angles, and renewed contact: ``relanded``, ``reland_time_s``,
     ``reland_peak_vgrf_n`` (None unless the feet bore load again after they cleared),
     ``clear_time_s`` and ``discounted_m`` (eq. 10's change after the feet began to leave
-    that the score did not count: ground force and the step's drift, either sign).
+    that the score did not count: ground force and the step's drift, either sign), and
+    ``countermovement_m`` (:func:`countermovement_depth`).
     """
     k = objective.liftoff_frame(traj)
     out = _paper_values(model, traj, standing_com_height, k)

@@ -202,12 +202,30 @@ def contact_text(model: JumpModel, traj: Trajectory, t0: float) -> str:
             f"Right foot: {items}.</p>")
 
 
-def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int) -> str:
+COUNTERMOVEMENT_NOTE_M = 0.005
+"""A dip of the centre of mass deeper than this before lift-off is named in the report:
+the paper's jump and its subjects' start from a static squat and only rise (our choice of
+threshold: 5 mm is ten times what the committed optimum sinks while it settles)."""
+
+
+def countermovement_text(depth_m: float | None) -> str:
+    """One sentence on how far the centre of mass sank below its start before lift-off."""
+    if depth_m is None or depth_m <= COUNTERMOVEMENT_NOTE_M:
+        return ("The centre of mass did not sink below its start before lift-off "
+                f"(at most {1000 * (depth_m or 0.0):.1f} mm): a squat jump.")
+    return (f"<b>Countermovement</b>: the centre of mass sank {1000 * depth_m:.1f} mm below "
+            "its start before the push. The paper's subjects and model jumped from a static "
+            "squat without one, so this jump is not theirs to compare with.")
+
+
+def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int,
+             countermovement_m: float | None) -> str:
     r = traj.result
     return (f"status <b>{html.escape(str(r.status.value))}</b> ({html.escape(r.message)}), "
             f"t_final {r.t_final:.4f} s, {traj.time.size} frames, mass {model.mass:.2f} kg, "
             f"standing COM height {standing:.4f} m, {nnode} control nodes, "
-            f"ligament penalty integral {r.penalty_integral:.4g}. " + renewed_contact_text(r))
+            f"ligament penalty integral {r.penalty_integral:.4g}. " + renewed_contact_text(r)
+            + " " + countermovement_text(countermovement_m))
 
 
 def _history(history: Sequence[Mapping[str, Any]], figs: Mapping[str, str]) -> str:
@@ -245,7 +263,7 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
         "<h1>Maximal vertical jump: solution report</h1>",
         "<p>Reproduction of Anderson &amp; Pandy (1999), <i>A Dynamic Optimization Solution "
         "for Vertical Jumping in Three Dimensions</i>. Time t = 0 is lift-off.</p>",
-        f"<p>{_summary(model, traj, standing, nt.size)}</p>",
+        f"<p>{_summary(model, traj, standing, nt.size, metrics.get('countermovement_m'))}</p>",
         *_comparison_tables(metrics, t0),
         "<h2>Stick figures</h2>", _img(figs["sticks"], "stick figures"),
         "<h2>Figure 9: muscle excitations</h2>", _img(figs["fig9"], "excitations"),

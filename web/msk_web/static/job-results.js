@@ -81,7 +81,18 @@ function summaryStats(s) {
     stat("Objective", sig(s.objective, 5), "m"),
     stat("Renewed contact", s.relanded ? `${num(s.reland_time_s, 3)} s` : "none",
       s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }),
+    dipStat(s.countermovement_m),
     stepStat(s));
+}
+
+// How far the COM sank below its start before the push: the paper's squat jump has no dip
+// (results/metrics.py countermovement_depth; named past 5 mm, as the report does).
+function dipStat(depth) {
+  const known = depth !== null && depth !== undefined;
+  const dipped = known && depth > 0.005;
+  return stat("Countermovement", known ? (dipped ? num(1000 * depth, 1) : "none") : "–",
+    dipped ? "mm: the COM dipped before the push, not a squat jump" : (known ? "squat jump" : ""),
+    { "data-stat": "countermovement" });
 }
 
 // The jump as the step goes to zero, and what the solve's step adds (results/step.py).
