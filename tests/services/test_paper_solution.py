@@ -73,5 +73,5 @@ def test_the_optimum_keeps_the_proximal_to_distal_order(replayed: dict[str, Any]
 
 def test_the_optimum_is_a_squat_jump(replayed: dict[str, Any]) -> None:
     """From the static squat it only rises: its COM settles by 0.7 mm, where a start that
-    relaxes first (the ramp to 0.45, docs/results.md) dips 28 mm, a countermovement."""
+    relaxes first (the ramp to 0.45, docs/results.md) dips 30 mm, a countermovement."""
     assert replayed["countermovement_m"] < 1e-3
