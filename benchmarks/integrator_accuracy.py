@@ -106,11 +106,17 @@ def push_excitations(model: JumpModel, state0: np.ndarray, t_ramp: float = T_RAM
 # ------------------------------------------------------------- the reference
 
 
+def is_reference_model(model: JumpModel) -> bool:
+    """Whether ``model``'s core gives the state's own rates and forces: the force act_dot is
+    dF/dt (no implicit update) and the step applies the state's muscle forces."""
+    return not (model.options.implicit_force or model.options.early_muscle_force)
+
+
 class ReferenceRHS:
     """dx/dt of x = [qpos, qvel, a, F] with the ground anchors of ``state0`` held fixed."""
 
     def __init__(self, model: JumpModel, state0: np.ndarray, excitations: Excitations) -> None:
-        if model.options.implicit_force or model.options.early_muscle_force:
+        if not is_reference_model(model):
             raise ValueError("the reference needs a model with implicit_force=False and "
                              "early_muscle_force=False (qacc of the state's own forces)")
         self.model = model
@@ -216,9 +222,8 @@ def reference(model: JumpModel, state0: np.ndarray, excitations: Excitations,
     """Integrate the reference from ``state0`` at t = 0, piecewise between excitation
     nodes (the ramp has kinks there), and check the no-sliding condition every
     ``check_dt`` seconds."""
-    ref_model = model if not (model.options.implicit_force or model.options.early_muscle_force
-                              ) else load_model(replace(model.options, implicit_force=False,
-                                                        early_muscle_force=False))
+    ref_model = model if is_reference_model(model) else load_model(
+        replace(model.options, implicit_force=False, early_muscle_force=False))
     rhs = ReferenceRHS(ref_model, state0, excitations)
     t_end = float(t_eval[-1])
     cuts = [0.0, *[float(t) for t in excitations.times if 0.0 < t < t_end], t_end]

@@ -71,6 +71,13 @@ def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
     }
 
 
+COUNTERMOVEMENT_NOTE_M = 0.005
+"""A dip of the centre of mass deeper than this before lift-off is named a countermovement
+(the report; the dashboard's "Countermovement" uses the same 5 mm): the paper's jump and its
+subjects' start from a static squat and only rise (our choice of threshold: ten times what
+the committed optimum sinks while it settles)."""
+
+
 def countermovement_depth(traj: Trajectory, k: int) -> float:
     """How far (m, >= 0) the centre of mass sank below its height at the first frame before
     frame ``k`` (lift-off): 0 for a squat jump that only rises, the paper's task and its

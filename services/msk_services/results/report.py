@@ -18,7 +18,7 @@ from msk_model.posture import standing_com_height
 from msk_model.simulate import SimResult, Trajectory
 from msk_services.results import figures
 from msk_services.results.contact import spring_events
-from msk_services.results.metrics import ONSET_TIE_S
+from msk_services.results.metrics import COUNTERMOVEMENT_NOTE_M, ONSET_TIE_S
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISPLAY,
@@ -200,12 +200,6 @@ def contact_text(model: JumpModel, traj: Trajectory, t0: float) -> str:
             "milliseconds) or reaches the friction limit and slides. They are the same at "
             "half the time step and at a 5 kHz record (docs/decisions/0034). "
             f"Right foot: {items}.</p>")
-
-
-COUNTERMOVEMENT_NOTE_M = 0.005
-"""A dip of the centre of mass deeper than this before lift-off is named in the report:
-the paper's jump and its subjects' start from a static squat and only rise (our choice of
-threshold: 5 mm is ten times what the committed optimum sinks while it settles)."""
 
 
 def countermovement_text(depth_m: float | None) -> str:

@@ -86,7 +86,7 @@ function summaryStats(s) {
 }
 
 // How far the COM sank below its start before the push: the paper's squat jump has no dip
-// (results/metrics.py countermovement_depth; named past 5 mm, as the report does).
+// (results/metrics.py countermovement_depth; named past COUNTERMOVEMENT_NOTE_M, 5 mm).
 function dipStat(depth) {
   const known = depth !== null && depth !== undefined;
   const dipped = known && depth > 0.005;
