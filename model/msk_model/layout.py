@@ -18,7 +18,7 @@ MAX_LIGAMENTS = 17
 MAX_MUSCLES = 64
 MUSCLE_NEXT_ROW = 8  # a muscle update's inputs (a, F, u, lmt, vmt, dt) and result (a+, F+)
 LIGAMENT_ROW = 7  # per ligament: dof K1 K2 K3 K4 theta1 theta2 (eq. 4)
-SAVE_EXTRA = 3  # saved-state rows: time, penalty so far, peak force so far, then the state
+SAVE_EXTRA = 4  # saved-state rows: time, penalty, peak force, lowest COM so far; the state
 
 
 def _offsets(sections: Sequence[tuple[str, int]]) -> dict[str, int]:

@@ -70,6 +70,7 @@ class MskResult(ctypes.Structure):
         ("relanded", ctypes.c_int),
         ("t_reland", ctypes.c_double),
         ("peak_reland", ctypes.c_double),
+        ("com_y_min", ctypes.c_double),
         ("nrec", ctypes.c_int),
         ("nsaved", ctypes.c_int),
         ("diverged_step", ctypes.c_int),
@@ -172,12 +173,13 @@ def library() -> ctypes.CDLL:
         "msk_fiber_state": (None, [vp, ip, d, d, dp, dp]),
         "msk_rollout": (
             None,
-            [vp, vp, dp, d, d, d, dp, ctypes.POINTER(MskOptions), dp, dp,
+            [vp, vp, dp, d, d, d, d, dp, ctypes.POINTER(MskOptions), dp, dp,
              ctypes.POINTER(MskResult)],
         ),
         "msk_rollout_batch": (
             None,
-            [vp, ctypes.POINTER(vp), ip, ip, dp, dp, dp, dp, dp, ctypes.POINTER(MskOptions), dp,
+            [vp, ctypes.POINTER(vp), ip, ip, dp, dp, dp, dp, dp, dp, ctypes.POINTER(MskOptions),
+             dp,
              ctypes.POINTER(MskResult)],
         ),
     }

@@ -50,6 +50,17 @@ def objective(result: SimResult, standing_com_height: float,
     return jump_height(result, standing_com_height) - ligament_penalty(result, weight)
 
 
+def countermovement(start_com_height: float, com_y_min: float) -> float:
+    """How far (m, >= 0) the centre of mass sank below ``start_com_height`` before the
+    score froze, ``com_y_min`` being the run's lowest (``SimResult.com_y_min``): 0 for a
+    squat jump that only rises, the paper's task (its subjects jumped from a static squat).
+    The core tracks the minimum every step, so it is continuous in the controls and may
+    be constrained (docs/decisions/0045)."""
+    if not np.isfinite(com_y_min):
+        return 0.0
+    return max(start_com_height - com_y_min, 0.0)
+
+
 def liftoff_time(traj: Trajectory) -> float:
     """The time origin of the paper's figures: the lift-off instant
     (``result.liftoff_time``), else the last recorded frame."""

@@ -95,8 +95,11 @@ class SimResult:
     relanded: bool = False  # the feet bore load again after they cleared
     reland_time: float | None = None
     reland_peak_vgrf: float = 0.0  # N, peak vertical ground force of that renewed contact
-    # (nsave, SAVE_EXTRA + nstate): time, penalty integral so far, peak vertical
-    # ground force so far, then the integration state at that time
+    # m: the lowest centre-of-mass height before the score froze (a countermovement's
+    # bottom), over this run and what a continued run carried in
+    com_y_min: float = np.inf
+    # (nsave, SAVE_EXTRA + nstate): time, penalty integral, peak vertical ground force
+    # and lowest centre of mass so far, then the integration state at that time
     saved_states: np.ndarray | None = None
 
     def score_height(self) -> float:
@@ -183,6 +186,7 @@ def _result(r: native.MskResult, saved: np.ndarray | None) -> SimResult:
         relanded=bool(r.relanded),
         reland_time=float(r.t_reland) if r.relanded else None,
         reland_peak_vgrf=float(r.peak_reland),
+        com_y_min=float(r.com_y_min),
         saved_states=None if saved is None else saved[: r.nsaved].copy(),
     )
 
@@ -204,14 +208,14 @@ def _dp(a: np.ndarray) -> Any:
 def simulate(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
              t_end: float, t0: float = 0.0, record_every: int = 1,
              liftoff_min_t: float = 0.02, save_times: np.ndarray | None = None,
-             penalty0: float = 0.0, peak0: float = 0.0,
+             penalty0: float = 0.0, peak0: float = 0.0, com_min0: float = np.inf,
              follow_flight: bool = True) -> Trajectory:
     """Integrate from ``state0`` at ``t0``, recording every ``record_every`` steps
     (and the last instant). With ``follow_flight`` the run goes on to ``t_end`` after
     the score froze, reporting renewed contact; otherwise it stops there, as the
-    optimizer's batches do. The score is the same either way. ``penalty0`` and
-    ``peak0`` continue the ligament integral and peak force of a run that reached
-    ``t0``."""
+    optimizer's batches do. The score is the same either way. ``penalty0``, ``peak0``
+    and ``com_min0`` continue the ligament integral, peak force and lowest centre of
+    mass of a run that reached ``t0``."""
     if excitations.values.shape[1] != model.nmuscle:
         raise ModelError(f"excitations need {model.nmuscle} columns, got "
                          f"{excitations.values.shape[1]}")
@@ -228,7 +232,8 @@ def simulate(model: JumpModel, excitations: Excitations, state0: np.ndarray, *,
     data = mujoco.MjData(model.mj)
     res = native.MskResult()
     lib.msk_rollout(native.address(model.mj), native.address(data), _dp(s0), float(t0),
-                    float(penalty0), float(peak0), _dp(excitations.values), ctypes.byref(opt),
+                    float(penalty0), float(peak0), float(com_min0), _dp(excitations.values),
+                    ctypes.byref(opt),
                     _dp(rec), _dp(saved), ctypes.byref(res))
     result = _result(res, saved if save_t.size else None)
     return _unpack(model, rec[: res.nrec], result)
@@ -272,9 +277,11 @@ class BatchSimulator:
     def run(self, node_t: np.ndarray, node_u: np.ndarray, state0: np.ndarray,
             t0: np.ndarray | None = None, *, t_end: float, liftoff_min_t: float = 0.02,
             save_times: np.ndarray | None = None, penalty0: np.ndarray | None = None,
-            peak0: np.ndarray | None = None) -> list[SimResult]:
+            peak0: np.ndarray | None = None, com_min0: np.ndarray | None = None
+            ) -> list[SimResult]:
         """Simulate ``node_u`` (nsim, nnode, 54) from ``state0`` (nsim, nstate) at
-        ``t0`` (nsim,), continuing ``penalty0`` / ``peak0`` (nsim,) when given;
+        ``t0`` (nsim,), continuing ``penalty0`` / ``peak0`` / ``com_min0`` (nsim,) when
+        given;
         returns one result per simulation, in order."""
         node_t = np.ascontiguousarray(node_t, dtype=np.float64)
         u = np.ascontiguousarray(node_u, dtype=np.float64)
@@ -291,6 +298,8 @@ class BatchSimulator:
                                    dtype=np.float64)
         peak = np.ascontiguousarray(np.zeros(nsim) if peak0 is None else peak0,
                                     dtype=np.float64)
+        low = np.ascontiguousarray(np.full(nsim, np.inf) if com_min0 is None else com_min0,
+                                   dtype=np.float64)
         save_t = np.ascontiguousarray(save_times if save_times is not None else [],
                                       dtype=np.float64)
         saved = np.zeros((nsim, max(save_t.size, 1), SAVE_EXTRA + self.model.nstate))
@@ -299,7 +308,7 @@ class BatchSimulator:
         res = (native.MskResult * nsim)()
         native.library().msk_rollout_batch(
             native.address(self.model.mj), self._ptrs, self.nthread, nsim, _dp(s0), _dp(t0a),
-            _dp(pen), _dp(peak), _dp(u), ctypes.byref(opt), _dp(saved), res)
+            _dp(pen), _dp(peak), _dp(low), _dp(u), ctypes.byref(opt), _dp(saved), res)
         return [_result(res[i], saved[i] if save_t.size else None) for i in range(nsim)]
 
 

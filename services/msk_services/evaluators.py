@@ -28,8 +28,9 @@ class EvaluationError(ValueError):
 class Batch:
     """Simulations to run: unknowns (nsim, n), optionally each from a saved state.
 
-    ``start_penalty`` / ``start_peak`` carry the unweighted ligament integral and
-    the peak vertical force accumulated before ``start_times``; ``save_states``
+    ``start_penalty`` / ``start_peak`` / ``start_com_min`` carry the ligament integral,
+    the peak vertical force and the lowest centre of mass reached before
+    ``start_times``; ``save_states``
     asks for the integration state at every control node.
     """
 
@@ -39,6 +40,7 @@ class Batch:
     start_penalty: np.ndarray | None = None
     start_peak: np.ndarray | None = None
     save_states: bool = False
+    start_com_min: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(np.shape(self.controls)[0])
@@ -47,7 +49,8 @@ class Batch:
 @dataclass(frozen=True)
 class Evaluation:
     """One simulation's outcome, and its states at the nodes when asked for:
-    (nsaved, 3 + nstate) rows of time, penalty so far, peak force so far, state."""
+    (nsaved, SAVE_EXTRA + nstate) rows of time, penalty, peak force and lowest centre of
+    mass so far, then the state."""
 
     outcome: Outcome
     saved_states: np.ndarray | None = None
@@ -85,7 +88,8 @@ def _validate(problem: JumpProblem, batch: Batch) -> None:
     if not np.all(np.isfinite(c)) or np.any(c < 0.0) or np.any(c > 1.0):
         raise EvaluationError("controls must be finite excitations within [0, 1]")
     nsim = c.shape[0]
-    for name in ("start_states", "start_times", "start_penalty", "start_peak"):
+    for name in ("start_states", "start_times", "start_penalty", "start_peak",
+                 "start_com_min"):
         v = getattr(batch, name)
         if v is not None and np.shape(v)[0] != nsim:
             raise EvaluationError(f"{name} must have one row per simulation ({nsim})")
@@ -106,7 +110,8 @@ def run_batch(problem: JumpProblem, simulator: BatchSimulator, batch: Batch
     results = simulator.run(problem.node_times, node_u, np.asarray(states), batch.start_times,
                             t_end=problem.spec.time_limit_s,
                             save_times=problem.node_times if batch.save_states else None,
-                            penalty0=batch.start_penalty, peak0=batch.start_peak)
+                            penalty0=batch.start_penalty, peak0=batch.start_peak,
+                            com_min0=batch.start_com_min)
     return [Evaluation(problem.outcome(r), r.saved_states) for r in results]
 
 

@@ -126,7 +126,7 @@ class JumpOracle:
         nominal_end = nominal.outcome.steps * self.problem.model.options.timestep
         rows: list[int] = []
         steps: list[float] = []
-        xs, states, times, pens, peaks = [], [], [], [], []
+        xs, states, times, pens, peaks, lows = [], [], [], [], [], []
         eq = self.problem.equilibrium_state
         for i in range(self.n):
             k = self.problem.node_of(i)
@@ -149,10 +149,12 @@ class JumpOracle:
             times.append(0.0 if row is None else row[0])
             pens.append(0.0 if row is None else row[1])
             peaks.append(0.0 if row is None else row[2])
+            lows.append(np.inf if row is None else row[3])
         if not rows:
             return rows, steps, None
         return rows, steps, Batch(np.array(xs), np.array(states), np.array(times),
-                                  np.array(pens), np.array(peaks))
+                                  np.array(pens), np.array(peaks),
+                                  start_com_min=np.array(lows))
 
     def gradient(self, x: np.ndarray, radius: float | None = None
                  ) -> tuple[np.ndarray, np.ndarray]:

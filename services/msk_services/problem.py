@@ -13,6 +13,8 @@ from functools import cached_property
 import numpy as np
 
 from msk_model import JumpModel, load_model, objective
+from msk_model.kinematics import com_height
+from msk_model.objective import countermovement
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimResult, SimStatus
 from msk_services.spec import InitialGuess, ProblemSpec
@@ -36,6 +38,9 @@ class Outcome:
     status: SimStatus
     message: str
     steps: int
+    # m: how far the centre of mass sank below its starting height before the score
+    # froze (0 for a squat jump that only rises; docs/decisions/0045)
+    countermovement_m: float = 0.0
 
     def quantity(self, name: str) -> float:
         """A constrainable quantity by name (see spec.Constraint)."""
@@ -45,6 +50,8 @@ class Outcome:
             return self.peak_vgrf_n
         if name == "penalty":
             return self.penalty
+        if name == "countermovement_m":
+            return self.countermovement_m
         raise KeyError(name)
 
 
@@ -68,6 +75,12 @@ class JumpProblem:
     @cached_property
     def standing_height(self) -> float:
         return standing_com_height(self.model)
+
+    @cached_property
+    def start_com_height(self) -> float:
+        """Centre-of-mass height (m) of the initial squat: the zero of the
+        countermovement."""
+        return com_height(self.model, self.equilibrium_state[: self.model.mj.nq])
 
     @property
     def n(self) -> int:
@@ -121,4 +134,5 @@ class JumpProblem:
         return Outcome(objective=float(value), jump_height_m=float(height),
                        penalty=float(penalty), liftoff_time_s=r.liftoff_time,
                        peak_vgrf_n=float(r.peak_vgrf), status=r.status,
-                       message=r.message, steps=r.steps)
+                       message=r.message, steps=r.steps,
+                       countermovement_m=countermovement(self.start_com_height, r.com_y_min))

@@ -38,7 +38,7 @@ GROUND_LIMIT = {f.name: 100.0 * float(getattr(GroundParams(), f.name))
 GROUND_LIMIT["mu"] = 5.0
 # the range a constraint bound may take, per quantity (s, N, eq. 11 penalty)
 CONSTRAINT_RANGE = {"liftoff_time_s": (0.0, 3.0), "peak_vgrf_n": (0.0, 1.0e5),
-                     "penalty": (0.0, 1.0e6)}
+                     "penalty": (0.0, 1.0e6), "countermovement_m": (0.0, 1.0)}
 # characters a name may not hold: controls, lone surrogates, line and paragraph separators,
 # and the bidirectional controls that make a name display other than it reads (U+202E)
 _BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e"
@@ -155,7 +155,7 @@ class InitialGuess(_Strict):
 class Constraint(_Strict):
     """A nonlinear inequality on a simulation outcome: lower <= quantity <= upper."""
 
-    quantity: Literal["liftoff_time_s", "peak_vgrf_n", "penalty"]
+    quantity: Literal["liftoff_time_s", "peak_vgrf_n", "penalty", "countermovement_m"]
     lower: float | None = None
     upper: float | None = None
 

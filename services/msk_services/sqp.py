@@ -7,11 +7,12 @@ gradient at x (the oracle batches the perturbations), then the QP
     min_p  g'p + 1/2 p'Bp   s.t.  lb <= x + p <= ub,  |p|_inf <= radius,
                                  c + A p >= 0
 
-solved by a well-kept QP solver (qpsolvers: daqp by default). The step is taken
-if the actual decrease of the L1 merit f + mu sum(max(0, -c)) is at least 10 %
-of the predicted one; the radius grows after good steps and shrinks after poor
-ones. The whole state is explicit and serializable; a run stopped between
-iterations resumes bit for bit.
+(or, where the linearized constraints cannot be met inside the region, its elastic
+form, which minimizes the QP model of the L1 merit) solved by a well-kept QP solver
+(qpsolvers: daqp by default). The step is taken if the actual decrease of the L1
+merit f + mu sum(max(0, -c)) is at least 10 % of the predicted one; the radius
+grows after good steps and shrinks after poor ones. The whole state is explicit and
+serializable; a run stopped between iterations resumes bit for bit.
 """
 
 from __future__ import annotations
@@ -190,13 +191,32 @@ def _solve_qp(state: SQPState, lb: np.ndarray, ub: np.ndarray, radius: float,
     hi = np.minimum(ub - state.x, radius)
     kwargs: dict[str, Any] = {}
     if state.c.size:
-        # c + A p >= 0, relaxed where the linearization cannot be met inside the region
-        kwargs = {"G": -state.A, "h": state.c + 1e-12}
+        kwargs = {"G": -state.A, "h": state.c + 1e-12}  # c + A p >= 0
     P = 0.5 * (state.B + state.B.T)
     p = qpsolvers.solve_qp(P, state.g, lb=lo, ub=hi, solver=options.qp_solver, **kwargs)
     if p is None and state.c.size:
-        p = qpsolvers.solve_qp(P, state.g, lb=lo, ub=hi, solver=options.qp_solver)
+        p = _elastic_qp(state, P, lo, hi, options)
     return None if p is None else np.clip(np.asarray(p, dtype=np.float64), lo, hi)
+
+
+def _elastic_qp(state: SQPState, P: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                options: SQPOptions) -> np.ndarray | None:
+    """The step where c + A p >= 0 cannot be met inside the region: the QP model of the
+    L1 merit itself, min g'p + p'Bp/2 + mu sum(t) over c + A p + t >= 0, t >= 0 (the
+    elastic mode of SNOPT-like SQPs). It reduces the linearized violation as far as the
+    region allows, instead of ignoring the constraints."""
+    n, m = state.x.size, state.c.size
+    scale = max(float(np.max(np.abs(np.diag(P)))), 1.0)
+    Pz = np.zeros((n + m, n + m))
+    Pz[:n, :n] = P
+    Pz[n:, n:] = 1e-9 * scale * np.eye(m)  # the slacks: strictly convex for the solver
+    q = np.concatenate([state.g, np.full(m, options.merit_mu)])
+    G = np.hstack([-state.A, -np.eye(m)])
+    t_max = np.maximum(-state.c, 0.0) + float(np.sum(np.abs(state.A) @ np.maximum(-lo, hi)))
+    z = qpsolvers.solve_qp(Pz, q, G=G, h=state.c + 1e-12,
+                           lb=np.concatenate([lo, np.zeros(m)]),
+                           ub=np.concatenate([hi, t_max + 1.0]), solver=options.qp_solver)
+    return None if z is None else np.asarray(z[:n], dtype=np.float64)
 
 
 def _bfgs(B: np.ndarray, s: np.ndarray, y: np.ndarray) -> np.ndarray:

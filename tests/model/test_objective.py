@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from msk_model import JumpModel, objective
+from msk_model.layout import SAVE_EXTRA
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import BatchSimulator, Excitations, G, SimStatus, simulate
 
@@ -86,6 +87,7 @@ def test_the_optimizer_batches_score_the_same_bits(model: JumpModel, jumps: dict
         assert r.score_height() == ref.score_height()
         assert r.penalty_integral == ref.penalty_integral
         assert r.peak_vgrf == ref.peak_vgrf
+        assert r.com_y_min == ref.com_y_min
         assert not r.relanded  # the batch stopped before the strike
         assert r.t_final < jumps[key].result.t_final
 
@@ -100,3 +102,27 @@ def test_the_objective_is_eq_10_less_eq_11(model: JumpModel, jumps: dict) -> Non
     assert objective.objective(r, standing) == (r.height - standing) - 0.001 * r.penalty_integral
     assert objective.ballistic_height(1.0, -2.0) == 1.0
     assert objective.ballistic_height(1.0, G) == pytest.approx(1.0 + G / 2)
+
+
+def test_the_lowest_centre_of_mass_is_every_steps_before_the_score_froze(
+        model: JumpModel, jumps: dict) -> None:
+    """com_y_min is the minimum over every step up to the freeze (a countermovement's
+    bottom); ``objective.countermovement`` measures it from the start, and a run that
+    continues from a saved state carries it on to the same bits."""
+    state = jumps["state"]
+    relax = Excitations(np.array([0.0, 0.12, 0.16, 0.6]), np.full((4, model.nmuscle), 0.01))
+    relax.values[2:, [j for j, n in enumerate(model.muscle_names) if n[:-2] in EXTENSORS]] = 0.8
+    whole = simulate(model, relax, state, t_end=0.45, record_every=1,
+                     save_times=np.array([0.1]))
+    r = whole.result
+    frozen = whole.time <= (r.clear_time if r.clear_time is not None else r.t_final)
+    assert r.com_y_min == whole.com[frozen, 1].min()
+    dip = objective.countermovement(float(whole.com[0, 1]), r.com_y_min)
+    assert dip > 0.005
+    assert objective.countermovement(float(whole.com[0, 1]), np.inf) == 0.0
+    row = r.saved_states[0]  # type: ignore[index]
+    rest = simulate(model, relax, row[SAVE_EXTRA:], t0=float(row[0]), t_end=0.45, penalty0=row[1],
+                    peak0=row[2], com_min0=row[3])
+    assert rest.result.com_y_min == r.com_y_min and rest.result.height == r.height
+    plain = jumps["plain"]
+    assert objective.countermovement(float(plain.com[0, 1]), plain.result.com_y_min) < 2e-3

@@ -21,6 +21,7 @@ import pytest
 
 from msk_model import ModelOptions, load_model
 from msk_model.io import read_excitations
+from msk_model.layout import SAVE_EXTRA
 from msk_model.mjcf import U_STATE_FORCES
 from msk_model.model import JumpModel
 from msk_model.posture import equilibrium
@@ -121,7 +122,7 @@ def test_spring_forces_are_their_law_at_the_velocity_the_step_reaches(
     assert saved is not None and len(saved) == 14
     sliding = sticking = 0
     for row in saved:
-        st = _stepped(model, row[3:], exc.at(float(row[0])))
+        st = _stepped(model, row[SAVE_EXTRA:], exc.at(float(row[0])))
         uvel = st["jac"] @ st["qvel"]  # (nspring, 3)
         y = st["pos"][:, 1]
         elastic = g.a * np.exp(-g.b * (y - g.y0))

@@ -10,6 +10,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from msk_model.layout import SAVE_EXTRA
 from msk_services.evaluators import (
     Batch,
     EvaluationError,
@@ -77,15 +78,15 @@ def test_outcomes_report_objective_penalty_liftoff_and_status(evaluator: Evaluat
 
 def test_start_states_continue_the_nominal_bit_for_bit(evaluator: Evaluator,
                                                        small_spec: ProblemSpec) -> None:
-    """A simulation started from the state saved at a node, carrying the penalty
-    and peak so far, ends exactly where the run from t = 0 ends."""
+    """A simulation started from the state saved at a node, carrying the penalty,
+    peak and lowest centre of mass so far, ends exactly where the run from t = 0 ends."""
     x = _controls(small_spec, 1, seed=3)
     nominal = evaluator.evaluate(small_spec, Batch(x, save_states=True))[0]
     assert nominal.saved_states is not None and len(nominal.saved_states) >= 2
     row = nominal.saved_states[1]
     cont = evaluator.evaluate(small_spec, Batch(
-        x, start_states=row[None, 3:], start_times=row[None, 0], start_penalty=row[None, 1],
-        start_peak=row[None, 2]))[0]
+        x, start_states=row[None, SAVE_EXTRA:], start_times=row[None, 0],
+        start_penalty=row[None, 1], start_peak=row[None, 2], start_com_min=row[None, 3]))[0]
     assert replace(cont.outcome, steps=0) == replace(nominal.outcome, steps=0)
     dt = problem_for(small_spec).model.options.timestep
     assert cont.outcome.steps == nominal.outcome.steps - round(row[0] / dt)

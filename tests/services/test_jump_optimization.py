@@ -10,8 +10,9 @@ import pytest
 
 from msk_services.evaluators import LocalEvaluator, SerialEvaluator
 from msk_services.oracle import JumpOracle
+from msk_services.problem import EXTENSORS
 from msk_services.solve import solve
-from msk_services.spec import InitialGuess, ProblemSpec
+from msk_services.spec import Constraint, InitialGuess, ProblemSpec
 from msk_services.sqp import SQPState, Status
 
 
@@ -119,6 +120,33 @@ def test_a_solve_keeps_its_excitation_bounds(small_spec: ProblemSpec,
     assert fixed.size == 2 and not set(fixed.tolist()) & set(rows)  # GAS at 0 and 0.08 s
     vas = [k * 27 + 9 for k in (1, 2, 3)]
     assert all(x0[i] >= 0.7 for i in vas)
+
+
+@pytest.mark.slow
+def test_a_countermovement_bound_makes_a_squat_jump(small_spec: ProblemSpec,
+                                                   evaluator: LocalEvaluator) -> None:
+    """A start that relaxes for 0.16 s sinks 11 mm before its push. With the paper's
+    protocol as a constraint (``countermovement_m`` <= 2 mm) three iterations make it a
+    squat jump. The lowest centre of mass is carried into node-start perturbations, so
+    their constraint gradient equals the one from t = 0 to the bit."""
+    names = [n[:-2] for n in JumpOracle(small_spec, evaluator).problem.model.muscle_names]
+    x = np.full((small_spec.nodes, 27), 0.05)
+    x[2:, [j for j, n in enumerate(names[:27]) if n in EXTENSORS]] = 0.6
+    spec = small_spec.model_copy(update={
+        "optimizer": small_spec.optimizer.model_copy(update={"max_iterations": 3}),
+        "initial_guess": InitialGuess(kind="values", values=x.tolist()),
+        "constraints": [Constraint(quantity="countermovement_m", upper=0.002)]})
+    oracle = JumpOracle(spec, evaluator)
+    x0 = oracle.initial_guess()
+    assert oracle.evaluate(x0).outcome.countermovement_m > 0.01
+    _g, A = oracle.gradient(x0)
+    _g, A_t0 = JumpOracle(spec, evaluator, node_start=False).gradient(x0)
+    assert np.array_equal(A, A_t0) and np.any(A != 0)
+    result = solve(spec, evaluator)
+    assert result.iterations == 3
+    assert result.metrics["countermovement_m"] <= 0.002 + 1e-5
+    assert result.outcome.countermovement_m == pytest.approx(result.metrics["countermovement_m"],
+                                                           abs=1e-12)
 
 
 @pytest.mark.slow

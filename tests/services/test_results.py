@@ -334,8 +334,8 @@ def test_a_dip_before_the_push_is_measured_and_named(model: JumpModel, run: Any)
     before the burst; the report names the dip."""
     traj, _, _, out, m = run
     k = liftoff_frame(traj)
-    assert m["countermovement_m"] == pytest.approx(
-        max(traj.com[0, 1] - traj.com[: k + 1, 1].min(), 0.0), abs=1e-15)
+    framed = max(traj.com[0, 1] - traj.com[: k + 1, 1].min(), 0.0)  # the frames' minimum
+    assert framed - 1e-12 <= m["countermovement_m"] <= framed + 1e-4  # every step's
     assert m["countermovement_m"] < 2e-3
     assert "did not sink below its start" in (out / "report.html").read_text()
     times = np.array([0.0, 0.15, 0.2, 0.6])

@@ -49,6 +49,8 @@ def test_the_examples_are_valid() -> None:
     ({"optimizer": {"max_iterations": 0}}, "optimizer.max_iterations"),
     ({"initial_guess": {"kind": "values"}}, "initial_guess"),
     ({"constraints": [{"quantity": "peak_vgrf_n"}]}, "constraints.0"),
+    ({"constraints": [{"quantity": "countermovement_m", "upper": -0.001}]}, "constraints.0"),
+    ({"constraints": [{"quantity": "com_dip", "upper": 0.005}]}, "constraints.0.quantity"),
     ({"time_limit_s": 100}, "time_limit_s"),
     ({"excitation_bounds": [{"muscle": "BICEPS", "to_s": 0.1}]}, "excitation_bounds.0.muscle"),
     ({"excitation_bounds": [{"muscle": "GAS"}]}, "excitation_bounds.0.to_s"),

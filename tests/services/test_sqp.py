@@ -98,6 +98,23 @@ def test_nonlinear_inequality_on_the_unit_disc() -> None:
     np.testing.assert_allclose(r.x, -np.ones(2) / np.sqrt(2), atol=1e-4)
 
 
+def test_a_constraint_out_of_reach_is_approached_not_ignored() -> None:
+    """min x s.t. x >= 3 from x = 0 with a trust radius of 0.5: no step inside the region
+    meets the linearized constraint. The elastic QP moves towards it by the whole radius
+    each iteration (before, the constraint was dropped and the step went the other way),
+    and the solve ends on the constrained optimum x = 3."""
+    o = Analytic(lambda x: float(x[0]), lambda x: np.ones(1), 1,
+                 cons=lambda x: np.array([x[0] - 3.0]), cons_jac=lambda x: np.ones((1, 1)))
+    steps: list[float] = []
+    r = minimize(o, np.zeros(1), np.full(1, -10.0), np.full(1, 10.0),
+                 SQPOptions(max_iterations=50, gtol=1e-9, ftol=1e-14, xtol=1e-10,
+                            trust_radius=0.5, max_trust_radius=0.5),
+                 callback=lambda st: steps.append(float(st.x[0])) and False)
+    assert steps[:3] == [0.5, 1.0, 1.5]
+    assert r.status is Status.CONVERGED, r.message
+    np.testing.assert_allclose(r.x, [3.0], atol=1e-8)
+
+
 def test_resume_reproduces_the_uninterrupted_run_bit_for_bit(tmp_path: Path) -> None:
     x0, lb, ub = np.full(6, -0.5), np.full(6, -2.0), np.full(6, 2.0)
     opts = SQPOptions(max_iterations=40, gtol=1e-12, ftol=0.0, xtol=1e-14)

@@ -33,15 +33,16 @@ def test_payloads_are_json_and_exact_to_the_bit() -> None:
     evs = [Evaluation(_outcome(objective=float(rng.random()) / 3), saved),
            Evaluation(_outcome(objective=-np.inf, liftoff_time_s=None, status="diverged",
                                message="diverged at t = 0.1 s")),
-           Evaluation(_outcome(jump_height_m=5e-324, steps=0))]
+           Evaluation(_outcome(jump_height_m=5e-324, steps=0, countermovement_m=0.0301))]
     back = decode_evaluations(json.loads(json.dumps(encode_evaluations(evs))))
     assert [e.outcome for e in back] == [e.outcome for e in evs]
     assert np.array_equal(back[0].saved_states, saved) and back[1].saved_states is None
     batch = Batch(rng.random((5, 3)), rng.random((5, 2)), np.arange(5.0), None, rng.random(5),
-                  save_states=True)
+                  save_states=True, start_com_min=np.array([0.8, np.inf, 0.7, 0.6, 0.5]))
     part = decode_batch(json.loads(json.dumps(encode_batch(batch, np.array([4, 1])))))
     assert np.array_equal(part.controls, batch.controls[[4, 1]])
     assert np.array_equal(part.start_states, batch.start_states[[4, 1]])  # type: ignore[index]
+    assert np.array_equal(part.start_com_min, [0.5, np.inf])  # type: ignore[arg-type]
     assert part.start_penalty is None and part.save_states
 
 

@@ -18,7 +18,7 @@ from msk_services.problem import Outcome, SimStatus
 Payload = dict[str, Any]
 
 _OUTCOME_NUMBERS = ("objective", "jump_height_m", "penalty", "liftoff_time_s", "peak_vgrf_n",
-                    "steps")
+                    "countermovement_m", "steps")
 
 
 def encode_array(a: np.ndarray) -> Payload:
@@ -55,6 +55,7 @@ def encode_batch(batch: Batch, rows: np.ndarray | None = None) -> Payload:
             "start_times": _opt(take(batch.start_times)),
             "start_penalty": _opt(take(batch.start_penalty)),
             "start_peak": _opt(take(batch.start_peak)),
+            "start_com_min": _opt(take(batch.start_com_min)),
             "save_states": bool(batch.save_states)}
 
 
@@ -62,7 +63,8 @@ def decode_batch(p: Payload) -> Batch:
     """Inverse of ``encode_batch``."""
     return Batch(decode_array(p["controls"]), _unopt(p["start_states"]),
                  _unopt(p["start_times"]), _unopt(p["start_penalty"]),
-                 _unopt(p["start_peak"]), bool(p["save_states"]))
+                 _unopt(p["start_peak"]), bool(p["save_states"]),
+                 _unopt(p["start_com_min"]))
 
 
 def encode_evaluations(evs: list[Evaluation]) -> Payload:
@@ -81,10 +83,11 @@ def decode_evaluations(p: Payload) -> list[Evaluation]:
     out = []
     for row, status, message, saved in zip(numbers, p["status"], p["message"],
                                            p["saved_states"], strict=True):
-        objective, height, penalty, liftoff, peak, steps = (float(v) for v in row)
+        objective, height, penalty, liftoff, peak, dip, steps = (float(v) for v in row)
         outcome = Outcome(objective=objective, jump_height_m=height, penalty=penalty,
                           liftoff_time_s=None if np.isnan(liftoff) else liftoff,
-                          peak_vgrf_n=peak, status=SimStatus(status), message=str(message),
+                          peak_vgrf_n=peak, countermovement_m=dip,
+                          status=SimStatus(status), message=str(message),
                           steps=int(steps))
         out.append(Evaluation(outcome, _unopt(saved)))
     return out

@@ -100,7 +100,7 @@ static const layout_entry LAYOUT[] = {
   ENTRY("result.size", sizeof(msk_result)), RESULT(status), RESULT(steps), RESULT(t_final),
   RESULT(t_liftoff), RESULT(com_y), RESULT(com_vy), RESULT(penalty_integral),
   RESULT(peak_fy), RESULT(height), RESULT(discounted), RESULT(t_clear), RESULT(relanded),
-  RESULT(t_reland), RESULT(peak_reland), RESULT(nrec), RESULT(nsaved),
+  RESULT(t_reland), RESULT(peak_reland), RESULT(com_y_min), RESULT(nrec), RESULT(nsaved),
   RESULT(diverged_step), RESULT(message),
   ENTRY("options.size", sizeof(msk_options)), OPTIONS(t_end), OPTIONS(max_steps),
   OPTIONS(nnode), OPTIONS(node_t), OPTIONS(liftoff_min_t), OPTIONS(record_every),

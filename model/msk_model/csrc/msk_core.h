@@ -72,10 +72,11 @@
 #define MSK_P_AMIN 8
 #define MSK_P_IMPLICIT 9
 
-/* saved state rows: time, penalty integral so far, peak vertical force so far, state.
- * States are saved only during the push-off (before the first lift-off and while the
- * scoring weight below is still 1), so these three carry everything a restart needs. */
-#define MSK_SAVE_EXTRA 3
+/* saved state rows: time, penalty integral so far, peak vertical force so far, lowest
+ * centre-of-mass height so far, state. States are saved only during the push-off (before
+ * the first lift-off and while the scoring weight below is still 1), so these four carry
+ * everything a restart needs. */
+#define MSK_SAVE_EXTRA 4
 /* The jump's score (docs/decisions/0021-objective.md). E_min(t) is the running minimum,
  * from liftoff_min_t on, of the total elastic ground force. The weight
  * w = clip(ln(E_min / F_lo) / ln(F_hi / F_lo), 0, 1), F_hi = the lift-off force and
@@ -116,6 +117,8 @@ typedef struct {
   int relanded;         /* 1 if the feet bore load again after the clear instant */
   double t_reland;      /* first instant of that renewed contact; -1 */
   double peak_reland;   /* peak total vertical ground force after the clear instant */
+  double com_y_min;     /* lowest whole-body centre-of-mass height before the score froze
+                           (from t0 on, and the carried com_min0): a countermovement's bottom */
   int nrec;             /* frames recorded */
   int nsaved;           /* states saved at save_times */
   int diverged_step;    /* step at which divergence was detected, -1 if none */
@@ -163,13 +166,16 @@ MSK_API double msk_isometric_force(const mjModel* m, int id, double a, double lm
 MSK_API void msk_fiber_state(const mjModel* m, int id, double F, double lmt,
                            double* lm, double* cos_alpha);
 
+/* penalty0, peak0 and com_min0 continue the eq. 11 integral, the peak force and the lowest
+ * centre of mass of a run that reached t0 (0, 0 and INFINITY for a run from the start) */
 MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, double t0,
-                         double penalty0, double peak0, const double* node_u,
+                         double penalty0, double peak0, double com_min0, const double* node_u,
                          const msk_options* opt, double* rec, double* saved, msk_result* res);
 
 MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, int nsim,
                                const double* state0, const double* t0, const double* pen0,
-                               const double* peak0, const double* node_u,
-                             const msk_options* opt, double* saved, msk_result* res);
+                               const double* peak0, const double* com_min0,
+                               const double* node_u, const msk_options* opt, double* saved,
+                               msk_result* res);
 
 #endif

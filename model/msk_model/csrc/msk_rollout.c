@@ -77,7 +77,8 @@ static void record_frame(const mjModel* m, const mjData* d, double* row, int nmu
 
 /* the state at t0, the result's carried values, the detector and the score's constants */
 static void rollout_start(const mjModel* m, mjData* d, const double* state0, double t0,
-                          double penalty0, double peak0, const msk_options* opt,
+                          double penalty0, double peak0, double com_min0,
+                          const msk_options* opt,
                           msk_result* res, rollout* r) {
   const mjtNum* c = core(m);
   r->opt = opt;
@@ -98,6 +99,7 @@ static void rollout_start(const mjModel* m, mjData* d, const double* state0, dou
   res->status = MSK_ST_RUNNING;
   res->penalty_integral = penalty0; /* carried from an earlier run that reached t0 */
   res->peak_fy = peak0;
+  res->com_y_min = com_min0;
   res->diverged_step = -1;
   res->t_liftoff = -1.0;
   r->isave = 0;
@@ -150,6 +152,7 @@ static void save_state(const mjModel* m, const mjData* d, rollout* r, double* sa
   row[0] = d->time;
   row[1] = res->penalty_integral;
   row[2] = res->peak_fy;
+  row[3] = res->com_y_min;
   memcpy(row + MSK_SAVE_EXTRA, d->qpos, sizeof(double) * m->nq);
   memcpy(row + MSK_SAVE_EXTRA + m->nq, d->qvel, sizeof(double) * m->nv);
   memcpy(row + MSK_SAVE_EXTRA + m->nq + m->nv, d->act, sizeof(double) * m->na);
@@ -257,16 +260,17 @@ static void rollout_end(const mjModel* m, const mjData* d, const rollout* r, dou
 }
 
 MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, double t0,
-                         double penalty0, double peak0, const double* node_u,
+                         double penalty0, double peak0, double com_min0, const double* node_u,
                          const msk_options* opt, double* rec, double* saved, msk_result* res) {
   rollout r;
-  rollout_start(m, d, state0, t0, penalty0, peak0, opt, res, &r);
+  rollout_start(m, d, state0, t0, penalty0, peak0, com_min0, opt, res, &r);
   for (int step = 0;; step++) {
     /* positions and velocities at time t, with ground and ligament forces */
     set_controls(m, d, node_u, opt, r.nmus, r.mus0);
     mj_step1(m, d);
     double fy = d->userdata[MSK_U_FY];
     double w = ground_weight(d, &r, res, fy);
+    if (!r.scored && d->subtree_com[4] < res->com_y_min) res->com_y_min = d->subtree_com[4];
     save_state(m, d, &r, saved, res);
     int recording = rec && opt->record_every > 0 && step % opt->record_every == 0 &&
                     res->nrec < opt->max_rec;
@@ -303,6 +307,7 @@ typedef struct {
   const double* t0;
   const double* pen0;
   const double* peak0;
+  const double* com_min0;
   const double* node_u;
   const msk_options* opt;
   double* saved;
@@ -325,6 +330,7 @@ static void* batch_worker(void* arg) {
     if (i >= job->nsim) break;
     msk_rollout(m, job->d, job->state0 + (size_t)i * nstate, job->t0[i],
                 job->pen0 ? job->pen0[i] : 0.0, job->peak0 ? job->peak0[i] : 0.0,
+                job->com_min0 ? job->com_min0[i] : INFINITY,
                 job->node_u + (size_t)i * nu_stride, job->opt, NULL,
                 job->saved ? job->saved + (size_t)i * save_stride : NULL, job->res + i);
   }
@@ -333,8 +339,9 @@ static void* batch_worker(void* arg) {
 
 MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, int nsim,
                                const double* state0, const double* t0, const double* pen0,
-                               const double* peak0, const double* node_u,
-                               const msk_options* opt, double* saved, msk_result* res) {
+                               const double* peak0, const double* com_min0,
+                               const double* node_u, const msk_options* opt, double* saved,
+                               msk_result* res) {
   int next = 0;
   pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
   if (nthread < 1) nthread = 1;
@@ -342,8 +349,8 @@ MSK_API void msk_rollout_batch(const mjModel* m, mjData** datas, int nthread, in
   batch_job jobs[256];
   pthread_t threads[256];
   for (int t = 0; t < nthread; t++) {
-    jobs[t] = (batch_job){m, datas[t], nsim, state0, t0, pen0, peak0, node_u, opt, saved, res,
-                         &next, &lock};
+    jobs[t] = (batch_job){m, datas[t], nsim, state0, t0, pen0, peak0, com_min0, node_u, opt,
+                         saved, res, &next, &lock};
   }
   for (int t = 1; t < nthread; t++) pthread_create(&threads[t], NULL, batch_worker, &jobs[t]);
   batch_worker(&jobs[0]);

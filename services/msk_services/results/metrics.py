@@ -67,7 +67,7 @@ def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
         "reland_peak_vgrf_n": float(r.reland_peak_vgrf) if r.relanded else None,
         "clear_time_s": r.clear_time,
         "discounted_m": float(r.discounted),
-        "countermovement_m": countermovement_depth(traj, k),
+        "countermovement_m": countermovement_depth(traj),
     }
 
 
@@ -78,13 +78,14 @@ subjects' start from a static squat and only rise (our choice of threshold: ten 
 the committed optimum sinks while it settles)."""
 
 
-def countermovement_depth(traj: Trajectory, k: int) -> float:
-    """How far (m, >= 0) the centre of mass sank below its height at the first frame before
-    frame ``k`` (lift-off): 0 for a squat jump that only rises, the paper's task and its
-    subjects' protocol (they jumped from a static squat). The paper's problem does not
-    forbid a dip, and from some starts the optimum takes one (docs/results.md)."""
-    y = traj.com[: k + 1, 1]
-    return float(max(y[0] - np.min(y), 0.0))
+def countermovement_depth(traj: Trajectory) -> float:
+    """How far (m, >= 0) the centre of mass sank below its height at the first frame
+    before the score froze, from the core's every-step minimum
+    (``objective.countermovement``): 0 for a squat jump that only rises, the paper's task
+    and its subjects' protocol (they jumped from a static squat). The paper's problem does
+    not forbid a dip, and from some starts the optimum takes one (docs/results.md); a
+    ``countermovement_m`` constraint can (docs/decisions/0045)."""
+    return objective.countermovement(float(traj.com[0, 1]), traj.result.com_y_min)
 
 
 def _onsets(model: JumpModel, traj: Trajectory, fraction: float) -> dict[str, Any]:
