@@ -7,8 +7,10 @@ interpolated between nodes (in the compiled core).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -17,9 +19,17 @@ from msk_model.kinematics import com_height
 from msk_model.objective import countermovement
 from msk_model.posture import equilibrium, standing_com_height
 from msk_model.simulate import SimResult, SimStatus
-from msk_services.spec import InitialGuess, ProblemSpec
+from msk_services.spec import Constraint, InitialGuess, ProblemSpec
 
-__all__ = ["EXTENSORS", "JumpProblem", "Outcome", "SimStatus"]
+__all__ = ["EXTENSORS", "JumpProblem", "Outcome", "SimStatus", "constraint_status"]
+
+CONSTRAINT_TOLERANCE = 1e-6
+"""A constraint counts as met within this much of its bound, in the quantity's own unit
+(s, N, m): what the SQP's finite differences can resolve, far below what any bound means."""
+
+ON_BOUND = 1e-3
+"""A value within this fraction of its bound (or of 1 mm, 1 ms, 1 mN where the bound is 0)
+lies on it: the constraint is active, and it, not the objective, set the optimum there."""
 
 EXTENSORS = ("ERCSPN", "GMAXL", "GMAXM", "HAMS", "ADM", "VAS", "SOL", "GAS")
 
@@ -53,6 +63,23 @@ class Outcome:
         if name == "countermovement_m":
             return self.countermovement_m
         raise KeyError(name)
+
+
+def constraint_status(constraints: Sequence[Constraint], out: Outcome) -> list[dict[str, Any]]:
+    """Each constraint of a spec at outcome ``out``: ``quantity``, ``lower``, ``upper``,
+    ``value``, ``met`` (within :data:`CONSTRAINT_TOLERANCE`) and ``on_bound`` (within
+    :data:`ON_BOUND` of a bound), for result.json, the report and the dashboard."""
+    rows = []
+    for c in constraints:
+        value = float(out.quantity(c.quantity))
+        bounds = [b for b in (c.lower, c.upper) if b is not None]
+        met = (c.lower is None or value >= c.lower - CONSTRAINT_TOLERANCE) and (
+            c.upper is None or value <= c.upper + CONSTRAINT_TOLERANCE)
+        on_bound = any(abs(value - b) <= ON_BOUND * max(abs(b), 1e-3) for b in bounds)
+        rows.append({"quantity": c.quantity, "lower": c.lower, "upper": c.upper,
+                     "value": value if np.isfinite(value) else None, "met": bool(met),
+                     "on_bound": bool(on_bound)})
+    return rows
 
 
 class JumpProblem:

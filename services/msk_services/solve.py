@@ -24,7 +24,7 @@ from msk_model.simulate import Excitations, Trajectory, simulate
 from msk_services.evaluators import Evaluator
 from msk_services.iteration import Iteration
 from msk_services.oracle import JumpOracle
-from msk_services.problem import JumpProblem, Outcome
+from msk_services.problem import JumpProblem, Outcome, constraint_status
 from msk_services.results import (
     export_texts,
     jsonable,
@@ -195,15 +195,16 @@ class JumpSolution:
 
     @cached_property
     def metrics(self) -> Mapping[str, Any]:
-        """``results.jump_metrics`` of the recorded jump, and its step check
-        (``results.step_check_metrics``: the objective and jump at 2x and 4x the steps)."""
+        """``results.jump_metrics`` of the recorded jump, its step check
+        (``results.step_check_metrics``: the objective and jump at 2x and 4x the steps) and
+        ``constraints``, the spec's constraints there (``problem.constraint_status``)."""
         p = self.problem
         check = step_check_metrics(
             self.model, Excitations(p.node_times, self.node_excitations), p.equilibrium_state,
             t_end=self.spec.time_limit_s, standing_com_height=self.standing_com_height_m,
             penalty_weight=self.spec.penalty_weight)
         return {**jump_metrics(self.model, self.trajectory, self.standing_com_height_m),
-                **check}
+                **check, "constraints": constraint_status(self.spec.constraints, self.outcome)}
 
     @cached_property
     def exports(self) -> Mapping[str, str]:

@@ -145,6 +145,10 @@ def test_a_countermovement_bound_makes_a_squat_jump(small_spec: ProblemSpec,
     result = solve(spec, evaluator)
     assert result.iterations == 3
     assert result.metrics["countermovement_m"] <= 0.002 + 1e-5
+    [shown] = result.summary()["constraints"]  # result.json, the report, the dashboard
+    assert shown["quantity"] == "countermovement_m" and shown["upper"] == 0.002
+    assert shown["value"] == result.metrics["countermovement_m"]
+    assert shown["met"] is (shown["value"] <= 0.002 + 1e-6)
     assert result.outcome.countermovement_m == pytest.approx(result.metrics["countermovement_m"],
                                                            abs=1e-12)
 

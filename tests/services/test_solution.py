@@ -50,14 +50,22 @@ def test_the_solution_holds_the_recorded_jump_and_its_numbers(solution: JumpSolu
     assert summary["status"] == "iteration_limit" and summary["iterations"] == 1
     assert summary["objective"] == -solution.f and summary["sims"] == solution.sims
     assert summary["sim_status"] == traj.result.status.value
-    assert json.loads(json.dumps(summary)) == pytest.approx(summary, nan_ok=True)
+    _assert_round_trips(json.loads(json.dumps(summary)), summary)
+
+
+def _assert_round_trips(read: dict, summary: dict) -> None:
+    """JSON gives the summary back: its numbers to rounding, its constraint rows exactly."""
+    assert read["constraints"] == summary["constraints"]
+    flat = {k: v for k, v in summary.items() if k != "constraints"}
+    assert {k: v for k, v in read.items() if k != "constraints"} == pytest.approx(
+        flat, nan_ok=True)
 
 
 def test_write_puts_result_json_and_the_exports_in_the_folder(solution: JumpSolution,
                                                              tmp_path: Path) -> None:
     path = solution.write(tmp_path, report=False)
     assert path == tmp_path / "result.json"
-    assert json.loads(path.read_text()) == pytest.approx(solution.summary(), nan_ok=True)
+    _assert_round_trips(json.loads(path.read_text()), solution.summary())
     for name in EXPORTS:
         assert (tmp_path / name).read_text() == solution.exports[name], name
     history = json.loads((tmp_path / "history.json").read_text())

@@ -8,7 +8,8 @@ from typing import Any
 
 from tests.web.conftest import Console, Server, has_colour, shot
 
-SLOW_RISE = {"model": {"tau_rise_s": 0.06}}
+SLOW_RISE = {"model": {"tau_rise_s": 0.06},  # and an inactive constraint, to be shown
+             "constraints": [{"quantity": "peak_vgrf_n", "upper": 10000.0}]}
 MID_RISE = {"model": {"tau_rise_s": 0.04}}
 DARK, ORANGE, BLUE = (29, 35, 48), (224, 123, 0), (47, 111, 179)
 

@@ -29,7 +29,8 @@ from tests.web.conftest import (
     shot,
 )
 
-SLOW_RISE = {"model": {"tau_rise_s": 0.06}}
+SLOW_RISE = {"model": {"tau_rise_s": 0.06},  # and an inactive constraint, to be shown
+             "constraints": [{"quantity": "peak_vgrf_n", "upper": 10000.0}]}
 
 
 def badge_status(page: Any) -> str:
@@ -278,6 +279,12 @@ def test_compare_two_jobs(server: Server, page: Any) -> None:
             assert has_colour(png, (29, 35, 48), tol=30), name  # this job, dark
         assert has_colour(png, (224, 123, 0), tol=30), name  # the compared job, orange
     shot(page, "06-compare", full_page=True)
+    assert page.locator("#constraints-table").count() == 0  # the form's job has none
+    page.goto(f"{server.url}/#/jobs/{other}/results")
+    row = page.locator('#constraints-table tr[data-quantity="peak_vgrf_n"]')
+    row.wait_for()
+    assert row.get_attribute("data-met") == "1"
+    assert "≤ 10000" in row.inner_text() and "met, inactive" in row.inner_text()
 
 
 def test_phone_width_has_no_horizontal_overflow(server: Server, browser: Any,

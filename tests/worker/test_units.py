@@ -12,7 +12,14 @@ from msk_services.evaluators import Batch, Evaluation
 from msk_services.problem import Outcome
 from msk_services.spec import ProblemSpec
 from msk_worker.celery_app import create_app
-from msk_worker.codec import decode_batch, decode_evaluations, encode_batch, encode_evaluations
+from msk_worker.codec import (
+    CODEC_VERSION,
+    CodecVersionError,
+    decode_batch,
+    decode_evaluations,
+    encode_batch,
+    encode_evaluations,
+)
 from msk_worker.evaluator import CeleryEvaluator
 from msk_worker.settings import SettingsError, WorkerSettings
 from msk_worker.tasks import Budget, evaluate_payload
@@ -44,6 +51,23 @@ def test_payloads_are_json_and_exact_to_the_bit() -> None:
     assert np.array_equal(part.start_states, batch.start_states[[4, 1]])  # type: ignore[index]
     assert np.array_equal(part.start_com_min, [0.5, np.inf])  # type: ignore[arg-type]
     assert part.start_penalty is None and part.save_states
+
+
+def test_a_payload_of_another_release_is_refused_by_name() -> None:
+    """Batches and results carry the codec's version; one without it (before
+    countermovement_m, version 1) or of another is refused naming both versions, not
+    misread (a saved-state row of the old layout would shift every state entry)."""
+    batch = encode_batch(Batch(np.zeros((1, 3))))
+    result = encode_evaluations([Evaluation(_outcome())])
+    assert batch["codec"] == result["codec"] == CODEC_VERSION
+    for p, decode, what in ((batch, decode_batch, "batch"), (result, decode_evaluations,
+                                                             "result")):
+        old = {k: v for k, v in p.items() if k != "codec"}
+        with pytest.raises(CodecVersionError, match=f"{what} payload of codec version 1, "
+                           f"this process reads {CODEC_VERSION}"):
+            decode(old)  # type: ignore[operator]
+        with pytest.raises(CodecVersionError, match="version 99"):
+            decode({**p, "codec": 99})  # type: ignore[operator]
 
 
 def test_settings_come_from_the_environment_and_name_what_is_wrong() -> None:

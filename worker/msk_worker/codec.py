@@ -17,6 +17,23 @@ from msk_services.problem import Outcome, SimStatus
 
 Payload = dict[str, Any]
 
+CODEC_VERSION = 2
+"""The payloads' layout; each carries it, and a payload of another version is refused by
+name. 2: batches carry ``start_com_min`` and outcomes ``countermovement_m``
+(docs/decisions/0045)."""
+
+
+class CodecVersionError(ValueError):
+    """A payload from a coordinator or worker of another release."""
+
+
+def _check_version(p: Payload, what: str) -> None:
+    got = p.get("codec", 1) if isinstance(p, dict) else None
+    if got != CODEC_VERSION:
+        raise CodecVersionError(
+            f"{what} payload of codec version {got}, this process reads {CODEC_VERSION}: "
+            "run the coordinator and the workers from the same release")
+
 _OUTCOME_NUMBERS = ("objective", "jump_height_m", "penalty", "liftoff_time_s", "peak_vgrf_n",
                     "countermovement_m", "steps")
 
@@ -50,7 +67,8 @@ def encode_batch(batch: Batch, rows: np.ndarray | None = None) -> Payload:
         a = np.asarray(a)
         return a if rows is None else a[rows]
 
-    return {"controls": encode_array(take(batch.controls)),  # type: ignore[arg-type]
+    return {"codec": CODEC_VERSION,
+            "controls": encode_array(take(batch.controls)),  # type: ignore[arg-type]
             "start_states": _opt(take(batch.start_states)),
             "start_times": _opt(take(batch.start_times)),
             "start_penalty": _opt(take(batch.start_penalty)),
@@ -60,7 +78,8 @@ def encode_batch(batch: Batch, rows: np.ndarray | None = None) -> Payload:
 
 
 def decode_batch(p: Payload) -> Batch:
-    """Inverse of ``encode_batch``."""
+    """Inverse of ``encode_batch``; ``CodecVersionError`` for another release's."""
+    _check_version(p, "batch")
     return Batch(decode_array(p["controls"]), _unopt(p["start_states"]),
                  _unopt(p["start_times"]), _unopt(p["start_penalty"]),
                  _unopt(p["start_peak"]), bool(p["save_states"]),
@@ -71,14 +90,16 @@ def encode_evaluations(evs: list[Evaluation]) -> Payload:
     """Outcomes (and saved states where present) of ``evs``, in order."""
     numbers = np.array([[getattr(e.outcome, k) if getattr(e.outcome, k) is not None else np.nan
                          for k in _OUTCOME_NUMBERS] for e in evs], dtype=np.float64)
-    return {"numbers": encode_array(numbers.reshape(len(evs), len(_OUTCOME_NUMBERS))),
+    return {"codec": CODEC_VERSION,
+            "numbers": encode_array(numbers.reshape(len(evs), len(_OUTCOME_NUMBERS))),
             "status": [str(e.outcome.status) for e in evs],
             "message": [e.outcome.message for e in evs],
             "saved_states": [_opt(e.saved_states) for e in evs]}
 
 
 def decode_evaluations(p: Payload) -> list[Evaluation]:
-    """Inverse of ``encode_evaluations``."""
+    """Inverse of ``encode_evaluations``; ``CodecVersionError`` for another release's."""
+    _check_version(p, "result")
     numbers = decode_array(p["numbers"])
     out = []
     for row, status, message, saved in zip(numbers, p["status"], p["message"],

@@ -212,6 +212,25 @@ def countermovement_text(depth_m: float | None) -> str:
             "squat without one, so this jump is not theirs to compare with.")
 
 
+def constraints_text(rows: Sequence[Mapping[str, Any]] | None) -> str:
+    """One paragraph on the spec's constraints at the optimum (``constraint_status`` rows),
+    empty when it has none."""
+    if not rows:
+        return ""
+    items = []
+    for r in rows:
+        bound = " and ".join(f"{op} {v:g}" for op, v in (("≥", r.get("lower")),
+                                                      ("≤", r.get("upper"))) if v is not None)
+        value = r.get("value")
+        state = ("<b>not met</b>" if not r.get("met") else
+                 "met, on its bound: it, not the objective, stopped the optimum there"
+                 if r.get("on_bound") else "met, inactive")
+        shown = "none" if value is None else f"{value:.6g}"
+        items.append(f"{html.escape(str(r.get('quantity')))} {html.escape(bound)}: "
+                     f"{shown} ({state})")
+    return "<p>Constraints: " + "; ".join(items) + ".</p>"
+
+
 def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int,
              countermovement_m: float | None) -> str:
     r = traj.result
@@ -258,6 +277,7 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
         "<p>Reproduction of Anderson &amp; Pandy (1999), <i>A Dynamic Optimization Solution "
         "for Vertical Jumping in Three Dimensions</i>. Time t = 0 is lift-off.</p>",
         f"<p>{_summary(model, traj, standing, nt.size, metrics.get('countermovement_m'))}</p>",
+        constraints_text(metrics.get("constraints")),
         *_comparison_tables(metrics, t0),
         "<h2>Stick figures</h2>", _img(figs["sticks"], "stick figures"),
         "<h2>Figure 9: muscle excitations</h2>", _img(figs["fig9"], "excitations"),

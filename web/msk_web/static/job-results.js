@@ -95,6 +95,24 @@ function dipStat(depth) {
     { "data-stat": "countermovement" });
 }
 
+// The spec's constraints at the optimum (problem.constraint_status): value, and whether it
+// is met and whether it sits on its bound (an active constraint set the optimum there).
+const QUANTITY_UNITS = { liftoff_time_s: "s", peak_vgrf_n: "N", penalty: "m", countermovement_m: "m" };
+
+function constraintsPanel(rows) {
+  if (!rows || !rows.length) return null;
+  const bound = (r) => [r.lower != null ? `≥ ${sig(r.lower, 4)}` : null,
+    r.upper != null ? `≤ ${sig(r.upper, 4)}` : null].filter(Boolean).join(" and ");
+  const state = (r) => (!r.met ? "not met" : r.on_bound ? "met, on its bound (active)" : "met, inactive");
+  return h("div", { class: "panel" }, h("h2", {}, "Constraints"),
+    h("table", { id: "constraints-table" },
+      h("thead", {}, h("tr", {}, ["quantity", "bound", "value", ""].map((t) => h("th", {}, t)))),
+      h("tbody", {}, rows.map((r) => h("tr", { "data-quantity": r.quantity, "data-met": r.met ? "1" : "0" },
+        h("td", {}, `${r.quantity} (${QUANTITY_UNITS[r.quantity] || ""})`), h("td", {}, bound(r)),
+        h("td", { class: "num" }, r.value == null ? "–" : sig(r.value, 6)),
+        h("td", {}, h("span", { class: `badge ${r.met ? "yes" : "no"}` }, state(r))))))));
+}
+
 // The jump as the step goes to zero, and what the solve's step adds (results/step.py).
 function stepStat(s) {
   const err = s.jump_height_step_error_m;
@@ -140,7 +158,9 @@ export async function buildResults(state, pane) {
   if (!state.scope.alive) return;
   loading.remove();
   const runs = [{ job: state.job, result: own.result, traj: own.traj }, ...others];
-  pane.append(summaryStats(own.result.summary || {}), comparePanel(state, own.jobsPage, runs),
+  const summary = own.result.summary || {};
+  pane.append(summaryStats(summary), ...[constraintsPanel(summary.constraints)].filter(Boolean),
+    comparePanel(state, own.jobsPage, runs),
     h("div", { class: "panel" }, h("h2", {}, "This result, the paper's model and the subjects"),
       comparisonTable(own.result.comparison || [],
         others.map((r) => ({ label: displayName(r.job.name), rows: r.result.comparison || [] })))),
