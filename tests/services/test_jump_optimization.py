@@ -14,6 +14,7 @@ from msk_services.problem import EXTENSORS
 from msk_services.solve import solve
 from msk_services.spec import Constraint, InitialGuess, ProblemSpec
 from msk_services.sqp import SQPState, Status
+from tests.summaries import assert_summary_round_trips
 
 
 @pytest.fixture(scope="module")
@@ -199,5 +200,5 @@ def test_a_solve_that_stalls_before_its_first_step_ends_cleanly(
     result.write(tmp_path, report=False)
     summary = json.loads((tmp_path / "result.json").read_text())
     assert summary["status"] == "stalled" and summary["iterations"] == 0
-    assert summary == pytest.approx(result.summary(), nan_ok=True)
+    assert_summary_round_trips(summary, result.summary())
     assert (tmp_path / "coordinates.mot").is_file() and not (tmp_path / "report.html").exists()

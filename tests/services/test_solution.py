@@ -15,6 +15,7 @@ from msk_services.results import EXPORTS
 from msk_services.solve import JumpSolution, RunDirError, solve
 from msk_services.spec import OptimizerSpec, ProblemSpec
 from msk_services.sqp import Status
+from tests.summaries import assert_summary_round_trips
 
 SPEC = ProblemSpec(name="two-nodes", nodes=2, node_spacing_s=0.15, time_limit_s=0.3,
                    optimizer=OptimizerSpec(max_iterations=1))
@@ -50,22 +51,14 @@ def test_the_solution_holds_the_recorded_jump_and_its_numbers(solution: JumpSolu
     assert summary["status"] == "iteration_limit" and summary["iterations"] == 1
     assert summary["objective"] == -solution.f and summary["sims"] == solution.sims
     assert summary["sim_status"] == traj.result.status.value
-    _assert_round_trips(json.loads(json.dumps(summary)), summary)
-
-
-def _assert_round_trips(read: dict, summary: dict) -> None:
-    """JSON gives the summary back: its numbers to rounding, its constraint rows exactly."""
-    assert read["constraints"] == summary["constraints"]
-    flat = {k: v for k, v in summary.items() if k != "constraints"}
-    assert {k: v for k, v in read.items() if k != "constraints"} == pytest.approx(
-        flat, nan_ok=True)
+    assert_summary_round_trips(json.loads(json.dumps(summary)), summary)
 
 
 def test_write_puts_result_json_and_the_exports_in_the_folder(solution: JumpSolution,
                                                              tmp_path: Path) -> None:
     path = solution.write(tmp_path, report=False)
     assert path == tmp_path / "result.json"
-    _assert_round_trips(json.loads(path.read_text()), solution.summary())
+    assert_summary_round_trips(json.loads(path.read_text()), solution.summary())
     for name in EXPORTS:
         assert (tmp_path / name).read_text() == solution.exports[name], name
     history = json.loads((tmp_path / "history.json").read_text())
