@@ -196,7 +196,18 @@ class ExampleList(BaseModel):
     items: list[Example]
 
 
+class ConstraintQuantity(BaseModel):
+    """A quantity a spec's ``constraints`` may bound, and the range its bounds may take."""
+
+    quantity: str
+    unit: str
+    description: str
+    min: float
+    max: float
+
+
 class ModelInfo(BaseModel):
     muscles: list[str]
     coordinates: list[str]
     defaults: ProblemSpec
+    constraints: list[ConstraintQuantity]

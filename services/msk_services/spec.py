@@ -36,9 +36,17 @@ class _Strict(BaseModel):
 GROUND_LIMIT = {f.name: 100.0 * float(getattr(GroundParams(), f.name))
                  for f in fields(GroundParams)}
 GROUND_LIMIT["mu"] = 5.0
-# the range a constraint bound may take, per quantity (s, N, eq. 11 penalty)
+# the range a constraint bound may take, per quantity (s, N, eq. 11 penalty, m)
 CONSTRAINT_RANGE = {"liftoff_time_s": (0.0, 3.0), "peak_vgrf_n": (0.0, 1.0e5),
                      "penalty": (0.0, 1.0e6), "countermovement_m": (0.0, 1.0)}
+# what each constraint quantity is, and its unit, for people (GET /model, the form)
+CONSTRAINT_MEANING = {
+    "liftoff_time_s": ("s", "lift-off time"),
+    "peak_vgrf_n": ("N", "peak vertical ground force of the push-off"),
+    "penalty": ("m", "ligament penalty (eq. 11)"),
+    "countermovement_m": ("m", "countermovement: how far the centre of mass sinks below "
+                               "the squat"),
+}
 # characters a name may not hold: controls, lone surrogates, line and paragraph separators,
 # and the bidirectional controls that make a name display other than it reads (U+202E)
 _BIDI_CONTROLS = frozenset("\u061c\u200e\u200f\u202a\u202b\u202c\u202d\u202e"

@@ -178,6 +178,8 @@ def test_the_service_describes_itself(server: Server) -> None:
         assert health["database"] in ("sqlite", "postgresql")
         model = c.get("/model").json()
         assert len(model["muscles"]) == 27 and len(model["coordinates"]) == 23
+        dip = {q["quantity"]: q for q in model["constraints"]}["countermovement_m"]
+        assert (dip["unit"], dip["min"], dip["max"]) == ("m", 0.0, 1.0)
         names = [e["name"] for e in c.get("/examples").json()["items"]]
         assert names == ["paper-squat-jump", "quick"]
         workers = c.get("/workers").json()

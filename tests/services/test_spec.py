@@ -4,12 +4,21 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import get_args
 
 import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from msk_services.spec import ProblemSpec, SpecError, examples, load_spec
+from msk_services.spec import (
+    CONSTRAINT_MEANING,
+    CONSTRAINT_RANGE,
+    Constraint,
+    ProblemSpec,
+    SpecError,
+    examples,
+    load_spec,
+)
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -112,3 +121,9 @@ def test_initial_values_must_fit_the_node_grid() -> None:
 def test_a_missing_file_is_a_clear_error(tmp_path: Path) -> None:
     with pytest.raises(SpecError, match="No such file"):
         load_spec(tmp_path / "nope.json")
+
+
+def test_every_constraint_quantity_has_a_range_a_unit_and_a_meaning() -> None:
+    """The quantities GET /model offers the form are exactly those a spec accepts."""
+    quantities = set(get_args(Constraint.model_fields["quantity"].annotation))
+    assert set(CONSTRAINT_RANGE) == quantities == set(CONSTRAINT_MEANING)

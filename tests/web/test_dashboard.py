@@ -376,3 +376,46 @@ def test_an_invalid_job_is_listed_with_its_error_and_can_be_deleted(server: Serv
     page.wait_for_url(re.compile(r"#/$"))
     page.wait_for_selector("#jobs-table tbody tr")
     assert page.locator("tr[data-job='webinvalid01']").count() == 0
+
+
+def test_constraints_are_posed_in_the_form(server: Server, page: Any, console: Console) -> None:
+    """A duplicated job keeps its constraints as rows; a row is added, a bad bound is
+    refused on its own row, and the fixed spec is submitted with exactly those rows."""
+    console.allowed.append("status of 422")
+    other = server.finished("slow-rise", **SLOW_RISE)
+    page.goto(f"{server.url}/#/new?from={other}")
+    rows = page.locator("#constraint-rows tr")
+    rows.first.wait_for()
+    assert page.locator("#constraints-details").get_attribute("open") is not None
+    assert rows.count() == 1
+    assert rows.nth(0).locator("select").input_value() == "peak_vgrf_n"
+    assert rows.nth(0).locator("[data-side=upper]").input_value() == "10000"
+    assert rows.nth(0).locator("[data-side=lower]").input_value() == ""
+    page.locator("#add-constraint").click()
+    dip = rows.nth(1)
+    dip.locator("select").select_option("countermovement_m")
+    assert "m, 0–1" in dip.inner_text()  # unit and range from GET /model
+    dip.locator("[data-side=upper]").fill("2")
+    before = server.api("GET", "/jobs")["total"]
+    page.locator("#submit-job").click()
+    err = page.locator('[data-error-for="constraints"]')
+    err.wait_for(state="visible")
+    assert "countermovement_m" in err.inner_text() and "[0, 1]" in err.inner_text()
+    assert "invalid" in (dip.get_attribute("class") or "")
+    assert "invalid" not in (rows.nth(0).get_attribute("class") or "")
+    assert server.api("GET", "/jobs")["total"] == before  # nothing was submitted
+    shot(page, "10-form-constraints", full_page=True)
+    rows.nth(0).locator(".remove-constraint").click()
+    assert rows.count() == 1
+    rows.nth(0).locator("[data-side=upper]").fill("0.005")
+    page.locator("#f-name").fill("web-squat-form")
+    page.locator("#f-optimizer-max_iterations").fill("1")
+    page.locator("#submit-job").click()
+    page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]+"))
+    job_id = page.url.split("#/jobs/")[1].split("/")[0].split("?")[0]
+    job = server.api("GET", f"/jobs/{job_id}")
+    assert job["spec"]["constraints"] == [
+        {"quantity": "countermovement_m", "lower": None, "upper": 0.005}]
+    assert job["spec"]["model"]["tau_rise_s"] == 0.06  # the rest came from the duplicated job
+    server.api("POST", f"/jobs/{job_id}/cancel")
+    assert server.wait_finished(job_id)["status"] in {"cancelled", "converged", "iteration_limit"}

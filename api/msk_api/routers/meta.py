@@ -12,12 +12,20 @@ from fastapi import APIRouter
 
 from msk_api.context import Ctx
 from msk_api.runner import EmbeddedRunner
-from msk_api.schemas import ExampleList, Health, ModelInfo, StatusList, Worker, WorkerList
+from msk_api.schemas import (
+    ConstraintQuantity,
+    ExampleList,
+    Health,
+    ModelInfo,
+    StatusList,
+    Worker,
+    WorkerList,
+)
 from msk_model.fingerprint import numerics_fingerprint
 from msk_model.muscles import ACTUATORS
 from msk_model.skeleton import coordinate_names
 from msk_services.jobs import JobStore
-from msk_services.spec import ProblemSpec, examples
+from msk_services.spec import CONSTRAINT_MEANING, CONSTRAINT_RANGE, ProblemSpec, examples
 from msk_services.status import RESUMABLE, TERMINAL, Status, ordered
 
 log = logging.getLogger(__name__)
@@ -98,8 +106,12 @@ def statuses() -> StatusList:
 
 @router.get("/model", response_model=ModelInfo)
 def model_info() -> ModelInfo:
+    """The muscles, coordinates, default spec and constrainable quantities."""
+    quantities = [ConstraintQuantity(quantity=q, unit=unit, description=text,
+                                     min=CONSTRAINT_RANGE[q][0], max=CONSTRAINT_RANGE[q][1])
+                  for q, (unit, text) in CONSTRAINT_MEANING.items()]
     return ModelInfo(muscles=list(ACTUATORS), coordinates=coordinate_names(),
-                     defaults=ProblemSpec())
+                     defaults=ProblemSpec(), constraints=quantities)
 
 
 @router.get("/examples", response_model=ExampleList)

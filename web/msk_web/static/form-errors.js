@@ -1,5 +1,8 @@
 // The API's 422 (detail[].loc) shown under the field it names: the longest spec path of
-// the loc that is a field (model.strength_scale.VAS -> the strength group).
+// the loc that is a field (model.strength_scale.VAS -> the strength group, constraints.0.upper
+// -> the constraints group, its row 0 marked).
+
+import { clearConstraintMarks, markConstraint } from "./form-constraints.js";
 
 export function clearErrors(fs) {
   fs.dom.formError.textContent = "";
@@ -8,6 +11,7 @@ export function clearErrors(fs) {
     error.textContent = "";
   }
   for (const inp of fs.strength.inputs.values()) inp.classList.remove("invalid");
+  clearConstraintMarks(fs.constraints);
 }
 
 function targetOf(fs, loc) {
@@ -37,6 +41,7 @@ export function showErrors(fs, detail) {
     const prev = target.error.textContent;
     target.error.textContent = prev ? `${prev}; ${msg}` : msg;
     markStrength(fs, loc);
+    markConstraint(fs.constraints, loc);
     first = first || target.field;
   }
   if (loose.length) fs.dom.formError.textContent = loose.join("; ");

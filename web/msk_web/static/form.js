@@ -1,10 +1,12 @@
 // The submit form: prefilled with the paper's problem (GET /examples), main options
 // editable, the API's 422 messages shown next to their fields. One form state object
 // `fs` = {base, baseLabel, items, inputs: Map(path -> {input, field, error}),
-// strength: {field, error, inputs, details}, dom: {form, formError, derived, submit}}
-// is shared with form-fields.js (the fields) and form-errors.js (the 422s).
+// strength: {field, error, inputs, details}, constraints: (form-constraints.js),
+// dom: {form, formError, derived, submit}} is shared with form-fields.js (the fields),
+// form-constraints.js (the constraint rows) and form-errors.js (the 422s).
 
 import { ApiError, api, errorText } from "./api.js";
+import { collectConstraints, constraintsField, fillConstraints } from "./form-constraints.js";
 import { clearErrors, showErrors } from "./form-errors.js";
 import { FIELDS, collect, fieldEl, fill, strengthField } from "./form-fields.js";
 import { displayName, h, toast } from "./util.js";
@@ -50,6 +52,8 @@ function buildForm(fs, view) {
   }
   fs.strength = strengthField(fs.model.muscles);
   fs.inputs.set("model.strength_scale", { input: null, field: fs.strength.field, error: fs.strength.error });
+  fs.constraints = constraintsField(fs.model.constraints || []);
+  fs.inputs.set("constraints", { input: null, field: fs.constraints.field, error: fs.constraints.error });
   const d = { formError: h("div", { class: "form-error", id: "form-error", role: "alert" }),
     derived: h("span", { class: "muted num", id: "derived" }),
     submit: h("button", { class: "primary", type: "submit", id: "submit-job" }, "Submit job") };
@@ -59,11 +63,12 @@ function buildForm(fs, view) {
         h("h2", { style: { margin: 0 } }, "Problem"),
         h("label", { class: "muted", for: "example-select" }, "start from"), exampleSelect(fs),
         fs.from ? h("span", { class: "muted" }, `(prefilled from ${fs.baseLabel})`) : null),
-      grid, h("div", { style: { marginTop: "14px" } }, fs.strength.field), d.formError,
+      grid, h("div", { style: { marginTop: "14px" } }, fs.strength.field),
+      h("div", { style: { marginTop: "14px" } }, fs.constraints.field), d.formError,
       h("div", { class: "form-actions" }, d.submit, d.derived),
       h("p", { class: "muted", style: { fontSize: ".85rem", margin: "10px 0 0" } },
-        "Other options (penalty weight, optimizer tolerances, initial guess, constraints, "
-        + "excitation bounds) are kept from the example.")));
+        "Other options (penalty weight, optimizer tolerances, initial guess, excitation "
+        + "bounds) are kept from the example.")));
   fs.dom = d;
   view.append(h("div", { class: "page-head" }, h("h1", {}, "New job")), d.form);
 }
@@ -81,6 +86,7 @@ function updateDerived(fs) {
 
 function refill(fs) {
   fill(fs, fs.base);
+  fillConstraints(fs.constraints, fs.base.constraints);
   clearErrors(fs);
   updateDerived(fs);
 }
@@ -90,7 +96,8 @@ async function submit(fs, ev) {
   clearErrors(fs);
   fs.dom.submit.disabled = true;
   try {
-    const job = await api("/jobs", { method: "POST", body: collect(fs) });
+    const spec = { ...collect(fs), constraints: collectConstraints(fs.constraints) };
+    const job = await api("/jobs", { method: "POST", body: spec });
     toast(`submitted ${displayName(job.name)} (${job.id})`);
     location.hash = `#/jobs/${job.id}`;
   } catch (e) {
