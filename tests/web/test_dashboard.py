@@ -417,5 +417,6 @@ def test_constraints_are_posed_in_the_form(server: Server, page: Any, console: C
     assert job["spec"]["constraints"] == [
         {"quantity": "countermovement_m", "lower": None, "upper": 0.005}]
     assert job["spec"]["model"]["tau_rise_s"] == 0.06  # the rest came from the duplicated job
+    page.get_by_text("constraints countermovement_m ≤ 0.005").wait_for()  # the job's header
     server.api("POST", f"/jobs/{job_id}/cancel")
     assert server.wait_finished(job_id)["status"] in {"cancelled", "converged", "iteration_limit"}

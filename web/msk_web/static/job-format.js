@@ -24,10 +24,17 @@ export function specLine(job) {
   const o = s.optimizer || {};
   const scale = Object.entries(m.strength_scale || {}).map(([k, v]) => `${k}×${v}`).join(", ");
   const bounds = (s.excitation_bounds || []).map(boundText).join(", ");
+  const cons = (s.constraints || []).map(constraintText).join(", ");
   return `${s.nodes} nodes × ${s.node_spacing_s} s, ${s.symmetric ? "symmetric" : "asymmetric"}, `
     + `${job.n_unknowns} unknowns, τ rise ${m.tau_rise_s} s, τ fall ${m.tau_fall_s} s, `
     + `budget ${o.max_iterations} iterations${scale ? `, strength ${scale}` : ""}`
-    + `${bounds ? `, excitation bounds ${bounds}` : ""}`;
+    + `${bounds ? `, excitation bounds ${bounds}` : ""}${cons ? `, constraints ${cons}` : ""}`;
+}
+
+/** "countermovement_m ≤ 0.005" for one of a spec's constraints. */
+function constraintText(c) {
+  const sides = [c.lower != null ? `≥ ${c.lower}` : null, c.upper != null ? `≤ ${c.upper}` : null];
+  return `${c.quantity} ${sides.filter(Boolean).join(" and ")}`;
 }
 
 /** "GAS ≤ 0 at 0–0.06 s" for one of a spec's excitation_bounds. */
