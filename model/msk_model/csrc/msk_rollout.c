@@ -32,6 +32,9 @@ typedef struct {
   int flips[MSK_MAX_NV], persist[MSK_MAX_NV];
 } rollout;
 
+/* the whole body's centre-of-mass height: body 1 (the pelvis) is the root of every segment */
+static inline double body_com_y(const mjData* d) { return d->subtree_com[4]; }
+
 static void set_controls(const mjModel* m, mjData* d, const double* node_u,
                          const msk_options* opt, int nmus, int mus0) {
   double t = d->time;
@@ -163,7 +166,7 @@ static void save_state(const mjModel* m, const mjData* d, rollout* r, double* sa
 /* eq. 10: y + max(vy, 0)^2 / 2g of the whole body's centre of mass */
 static double eq10_height(const mjData* d, const rollout* r, double vy) {
   double up = vy > 0.0 ? vy : 0.0;
-  return d->subtree_com[4] + up * up / (2.0 * r->g); /* body 1's subtree: the whole body */
+  return body_com_y(d) + up * up / (2.0 * r->g);
 }
 
 /* While the feet leave, the score takes each step's change of eq. 10 with the weight w
@@ -186,7 +189,7 @@ static int freeze_score(const mjData* d, rollout* r, msk_result* res, double w, 
                         int flight, int ending) {
   if (r->scored || !(w <= 0.0 || (flight && vy <= 0.0) || ending)) return 0;
   r->scored = 1;
-  res->com_y = d->subtree_com[4];
+  res->com_y = body_com_y(d);
   res->com_vy = vy;
   res->height = eq10_height(d, r, vy) - r->S; /* eq. 10, less S */
   res->discounted = r->S;
@@ -244,7 +247,7 @@ static void rollout_end(const mjModel* m, const mjData* d, const rollout* r, dou
                         msk_result* res) {
   const msk_options* opt = r->opt;
   if (!r->scored) { /* diverged before the score froze */
-    res->com_y = d->subtree_com[4];
+    res->com_y = body_com_y(d);
     res->com_vy = d->subtree_linvel[4];
     res->height = res->com_y;
   }
@@ -270,7 +273,7 @@ MSK_API void msk_rollout(const mjModel* m, mjData* d, const double* state0, doub
     mj_step1(m, d);
     double fy = d->userdata[MSK_U_FY];
     double w = ground_weight(d, &r, res, fy);
-    if (!r.scored && d->subtree_com[4] < res->com_y_min) res->com_y_min = d->subtree_com[4];
+    if (!r.scored && body_com_y(d) < res->com_y_min) res->com_y_min = body_com_y(d);
     save_state(m, d, &r, saved, res);
     int recording = rec && opt->record_every > 0 && step % opt->record_every == 0 &&
                     res->nrec < opt->max_rec;

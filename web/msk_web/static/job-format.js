@@ -31,10 +31,15 @@ export function specLine(job) {
     + `${bounds ? `, excitation bounds ${bounds}` : ""}${cons ? `, constraints ${cons}` : ""}`;
 }
 
+/** "≥ 0.2 and ≤ 0.3" for a constraint's bounds (`fmt` writes each number). */
+export function constraintBounds(c, fmt = String) {
+  const sides = [c.lower != null ? `≥ ${fmt(c.lower)}` : null, c.upper != null ? `≤ ${fmt(c.upper)}` : null];
+  return sides.filter(Boolean).join(" and ");
+}
+
 /** "countermovement_m ≤ 0.005" for one of a spec's constraints. */
 function constraintText(c) {
-  const sides = [c.lower != null ? `≥ ${c.lower}` : null, c.upper != null ? `≤ ${c.upper}` : null];
-  return `${c.quantity} ${sides.filter(Boolean).join(" and ")}`;
+  return `${c.quantity} ${constraintBounds(c)}`;
 }
 
 /** "GAS ≤ 0 at 0–0.06 s" for one of a spec's excitation_bounds. */

@@ -3,6 +3,7 @@
 
 import { ApiError, api, errorText } from "./api.js";
 import { comparisonLegend, measuresTable, renderFigures } from "./compare.js";
+import { constraintBounds } from "./job-format.js";
 import { vsQuery } from "./job-state.js";
 import { comparisonTable } from "./results-table.js";
 import { loadRuns, loadTrajectory } from "./runs.js";
@@ -101,8 +102,7 @@ const QUANTITY_UNITS = { liftoff_time_s: "s", peak_vgrf_n: "N", penalty: "m", co
 
 function constraintsPanel(rows) {
   if (!rows || !rows.length) return null;
-  const bound = (r) => [r.lower != null ? `≥ ${sig(r.lower, 4)}` : null,
-    r.upper != null ? `≤ ${sig(r.upper, 4)}` : null].filter(Boolean).join(" and ");
+  const bound = (r) => constraintBounds(r, (v) => sig(v, 4));
   const state = (r) => (!r.met ? "not met" : r.on_bound ? "met, on its bound (active)" : "met, inactive");
   return h("div", { class: "panel" }, h("h2", {}, "Constraints"),
     h("table", { id: "constraints-table" },
