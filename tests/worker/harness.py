@@ -160,3 +160,54 @@ class MidIterationTrigger(threading.Thread):
                     self.action()
                     self.task, self.held = tid, len(held)
                     return
+
+
+def _task_ids(text: str, event: str) -> list[str]:
+    return re.findall(rf"evaluate_batch\[([^\]]+)\] {event}", text)
+
+
+class BrokerOutage(threading.Thread):
+    """Kills ``broker`` once the worker whose log is ``log`` has held a message
+    received after this thread started for ``after_s``, keeps it down until the
+    worker's log says what became of that message (Celery abandons a message whose
+    acknowledgement the lost connection makes impossible), and starts it again,
+    empty. Events, not sleeps: the outage falls inside the message on a fast machine
+    and a slow one alike (a fixed 0.5 s let a 0.49 s message finish first). Afterwards
+    ``task`` is that message's id and ``ended_while_down`` whether its fate was logged
+    before the restart."""
+
+    def __init__(self, log: Path, broker: PrivateRedis, after_s: float = 0.05,
+                 timeout_s: float = 60.0) -> None:
+        super().__init__(daemon=True)
+        self.log, self.broker, self.after_s, self.timeout_s = log, broker, after_s, timeout_s
+        self.before = set(_task_ids(self._text(), "received"))
+        self.task: str | None = None
+        self.ended_while_down = False
+
+    def _text(self) -> str:
+        return self.log.read_text(errors="replace") if self.log.exists() else ""
+
+    def run(self) -> None:
+        deadline = time.monotonic() + self.timeout_s
+        seen: dict[str, float] = {}
+        while self.task is None and time.monotonic() < deadline:
+            time.sleep(0.01)
+            text = self._text()
+            done = set(_task_ids(text, "succeeded"))
+            now = time.monotonic()
+            for tid in _task_ids(text, "received"):
+                if tid in self.before or tid in done:
+                    continue
+                if now - seen.setdefault(tid, now) >= self.after_s:
+                    self.broker.kill()
+                    self.task = tid
+                    break
+        if self.task is None:
+            return
+        while time.monotonic() < deadline:
+            lines = [ln for ln in self._text().splitlines() if f"[{self.task}]" in ln]
+            if any("received" not in ln for ln in lines):
+                self.ended_while_down = True
+                break
+            time.sleep(0.02)
+        self.broker.start()

@@ -13,7 +13,6 @@ import os
 import re
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -31,6 +30,7 @@ from msk_worker.evaluator import CeleryEvaluator
 from msk_worker.local import purge_namespace
 from tests.worker.harness import (
     BROKER,
+    BrokerOutage,
     Cluster,
     MidIterationTrigger,
     PrivateRedis,
@@ -105,10 +105,13 @@ def test_a_worker_killed_mid_iteration_costs_time_not_correctness(
         tiny_solve_spec: ProblemSpec, local_run: SQPState, tmp_path: Path) -> None:
     cluster = Cluster(2, log_dir=tmp_path)
     try:
-        ev = cluster.evaluator(late_factor=2.0, min_late_s=1.0)
+        # messages of a quarter second: the last gradient (about 2.6 s of work on this
+        # host) makes 4, so worker 0 takes one however fast the machine; with the
+        # default 2 s a fast host sent one message, to either worker
+        ev = cluster.evaluator(message_s=0.25, late_factor=2.0, min_late_s=1.0)
         log = cluster.workers.log(0)
         assert log is not None
-        killer = MidIterationTrigger(log, ev, lambda: cluster.workers.kill(0))
+        killer = MidIterationTrigger(log, ev, lambda: cluster.workers.kill(0), after_s=0.1)
         killer.start()
         solve(tiny_solve_spec, ev, tmp_path / "run")
         killer.stop.set()
@@ -157,22 +160,21 @@ def test_a_broker_restart_mid_batch_costs_time_not_correctness(
     try:
         cluster = Cluster(1, log_dir=tmp_path, settings=fresh_settings(broker_url=broker.url))
         try:
-            ev = cluster.evaluator(late_factor=1.5, min_late_s=0.5, outage_s=60.0)
+            # late after 3 s at least: a worker that lost its broker tries again 2 s
+            # later (Celery's first reconnect interval), and is not late for that
+            ev = cluster.evaluator(late_factor=1.5, min_late_s=3.0, outage_s=60.0)
             x = problem_for(tiny_solve_spec).initial_guess(tiny_solve_spec.initial_guess)
             ev.evaluate(tiny_solve_spec, Batch(x[None, :]))  # the worker builds the model
             rng = np.random.default_rng(7)
             batch = Batch(np.clip(x + 0.05 * rng.standard_normal((16, x.size)), 0.0, 1.0))
-
-            def outage() -> None:
-                time.sleep(0.5)
-                broker.kill()
-                time.sleep(1.0)
-                broker.start()
-
-            t = threading.Thread(target=outage, daemon=True)
-            t.start()
+            log = cluster.workers.log(0)
+            assert log is not None
+            outage = BrokerOutage(log, broker)
+            outage.start()
             got = ev.evaluate(tiny_solve_spec, batch)
-            t.join(10)
+            outage.join(10)
+            assert outage.task is not None, "the worker never held a message of the batch"
+            assert outage.ended_while_down, "the worker did not finish its message in the outage"
             assert ev.stats.resubmitted >= 1
             ref = SerialEvaluator().evaluate(tiny_solve_spec, batch)
             assert [e.outcome for e in got] == [e.outcome for e in ref]

@@ -4,6 +4,7 @@ message sizing, the task body."""
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
@@ -195,6 +196,37 @@ def test_a_message_on_a_shared_queue_is_not_late_for_waiting_behind_other_jobs()
     assert alone == 10.0  # min_late_s: a nominal simulation alone on the queue
     # behind three other jobs' 216-simulation batches on 2 workers: 3 * 10.8 s, times 3
     assert shared == pytest.approx(3.0 * (0.1 + 3 * 216 * 0.1 / 2))
+
+
+def test_a_resend_after_a_broker_outage_does_not_spend_the_messages_attempts(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A broker that comes back empty may resend every pending message, as often as
+    it restarts; only late and failed resends count against max_attempts."""
+    from msk_worker import evaluator as evaluator_module
+    from msk_worker.evaluator import WorkersUnavailableError, _Message
+
+    sent: list[int] = []
+
+    class Group:
+        def __init__(self, sigs: list[Any]) -> None:
+            self.sigs = sigs
+
+        def apply_async(self) -> None:
+            sent.append(len(self.sigs))
+
+    monkeypatch.setattr(evaluator_module, "group", Group)
+    ev = CeleryEvaluator(create_app(WorkerSettings()), workers=1, max_attempts=3)
+    m = _Message(np.arange(2), {})
+    owner: dict[str, _Message] = {}
+    ev._send("{}", [m], owner)
+    for _ in range(5):
+        ev._resend("{}", m, owner, why="lost", count=False)
+    ev._resend("{}", m, owner, why="late")
+    ev._resend("{}", m, owner, why="late")
+    assert (m.charged, len(m.attempts), len(owner), sent) == (3, 8, 8, [1] * 8)
+    with pytest.raises(WorkersUnavailableError, match="was late 3 times"):
+        ev._resend("{}", m, owner, why="late")
+    assert len(sent) == 8 and ev.stats.resubmitted == 7
 
 
 def test_replies_carry_the_workers_numerics_and_a_mix_is_logged(

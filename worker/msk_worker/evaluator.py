@@ -47,6 +47,9 @@ class _Message:
     payload: dict[str, Any]
     rounds: int = 1  # how many messages' time it waits in the queue and runs, expected
     attempts: list[tuple[str, float]] = field(default_factory=list)
+    # sends that count against max_attempts: a resend because the broker came back
+    # empty is the broker's loss, not a sign that the message or the workers fail
+    charged: int = 0
     done: bool = False
 
 
@@ -87,7 +90,8 @@ class CeleryEvaluator:
     ``first_late_s`` before any cost is known) and is sent at
     most ``max_attempts`` times; ``timeout_s`` bounds one ``evaluate`` call, and
     ``outage_s`` how long the broker may be unreachable within it (what was
-    pending when it comes back is sent again: a restarted Redis may have lost it);
+    pending when it comes back is sent again, a restarted Redis may have lost it,
+    and that resend is not one of the ``max_attempts``);
     results are polled every ``poll_s`` at first, every 50 ms at most; no message
     holds more than ``max_message_sims`` simulations (the workers' budget,
     ``MSK_MAX_SIMULATIONS_PER_MESSAGE``). ``shared_by``: how many jobs send batches to
@@ -189,11 +193,13 @@ class CeleryEvaluator:
             self._spec_json = {id(spec): cached}
         return cached[1]
 
-    def _send(self, spec_json: str, msgs: list[_Message], owner: dict[str, _Message]) -> None:
+    def _send(self, spec_json: str, msgs: list[_Message], owner: dict[str, _Message],
+              *, charge: bool = True) -> None:
         sigs = []
         for m in msgs:
             tid = f"msk-{uuid.uuid4().hex}"
             m.attempts.append((tid, time.monotonic()))
+            m.charged += charge
             owner[tid] = m
             sigs.append(self.app.signature(TASK_NAME, args=(spec_json, m.payload),
                                            queue=self.queue, task_id=tid,
@@ -303,15 +309,15 @@ class CeleryEvaluator:
 
     def _resend(self, spec_json: str, m: _Message, owner: dict[str, _Message],
                 *, why: str, count: bool = True) -> None:
-        if count and len(m.attempts) >= self.max_attempts:
+        if count and m.charged >= self.max_attempts:
             raise WorkersUnavailableError(
-                f"a message of {len(m.rows)} simulations was {why} {len(m.attempts)} times on "
+                f"a message of {len(m.rows)} simulations was {why} {m.charged} times on "
                 f"queue {self.queue!r}; are workers running?")
         self.stats.resubmitted += 1
         # it queues behind what is still out: a round for every `workers` of those
         pending = len({id(o) for o in owner.values() if not o.done})
         m.rounds = max(1, math.ceil(pending / self.workers))
-        self._send(spec_json, [m], owner)
+        self._send(spec_json, [m], owner, charge=count)
 
     def _clean(self, owner: dict[str, _Message]) -> None:
         """Revoke duplicates still out there and delete every collected result."""
