@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import closing
 from typing import Any
 
 
@@ -79,14 +78,9 @@ def store(args: argparse.Namespace) -> Any:
                          f"{first_line(exc)}") from None
 
 
-@contextmanager
-def opened_store(args: argparse.Namespace) -> Iterator[Any]:
+def opened_store(args: argparse.Namespace) -> closing[Any]:
     """``store(args)`` for one command, closed (its connections returned) when it ends."""
-    job_store = store(args)
-    try:
-        yield job_store
-    finally:
-        job_store.close()
+    return closing(store(args))
 
 
 def redact(url: str) -> str:

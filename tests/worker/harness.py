@@ -129,17 +129,27 @@ class ClusterEvaluator(CeleryEvaluator):
         self.cluster.close()
 
 
+def _task_ids(text: str, event: str) -> list[str]:
+    return re.findall(rf"evaluate_batch\[([^\]]+)\] {event}", text)
+
+
+def _read(log: Path) -> str:
+    return log.read_text(errors="replace") if log.exists() else ""
+
+
 class MidIterationTrigger(threading.Thread):
-    """Runs ``action`` once a worker (whose log is ``log``) has been working for
-    ``after_s`` on a message of the iteration's last batch (the start nominal, the
-    first gradient and the trial step are in): an event in the middle of an
-    iteration. Afterwards ``task`` is that message's id and ``held`` the number of
+    """Runs ``action(task id)`` once a worker (whose log is ``log``) has been working for
+    ``after_s`` on a message sent after the evaluator's first ``after_batches`` batches
+    (by default 3: the start nominal, the first gradient and the trial step are in, so
+    the message belongs to the iteration's last batch: an event in the middle of an
+    iteration). Afterwards ``task`` is that message's id and ``held`` the number of
     messages the worker had received and not finished."""
 
-    def __init__(self, log: Path, ev: CeleryEvaluator, action: Callable[[], None],
-                 after_s: float = 0.3) -> None:
+    def __init__(self, log: Path, ev: CeleryEvaluator, action: Callable[[str], None],
+                 after_s: float = 0.3, after_batches: int = 3) -> None:
         super().__init__(daemon=True)
         self.log, self.ev, self.action, self.after_s = log, ev, action, after_s
+        self.after_batches = after_batches
         self.task: str | None = None
         self.held = 0
         self.stop = threading.Event()
@@ -147,67 +157,37 @@ class MidIterationTrigger(threading.Thread):
     def run(self) -> None:
         seen: dict[str, float] = {}
         while not self.stop.wait(0.02):
-            if self.ev.stats.batches < 3:
+            if self.ev.stats.batches < self.after_batches:
                 continue
-            text = self.log.read_text(errors="replace") if self.log.exists() else ""
-            done = set(re.findall(r"evaluate_batch\[([^\]]+)\] succeeded", text))
+            text = _read(self.log)
+            done = set(_task_ids(text, "succeeded"))
             now = time.monotonic()
-            held = [t for t in re.findall(r"evaluate_batch\[([^\]]+)\] received", text)
-                    if t not in done]
+            held = [t for t in _task_ids(text, "received") if t not in done]
             for tid in held:
                 seen.setdefault(tid, now)
                 if now - seen[tid] >= self.after_s:
-                    self.action()
+                    self.action(tid)
                     self.task, self.held = tid, len(held)
                     return
 
 
-def _task_ids(text: str, event: str) -> list[str]:
-    return re.findall(rf"evaluate_batch\[([^\]]+)\] {event}", text)
+class BrokerOutage:
+    """A :class:`MidIterationTrigger` action: kills ``broker``, keeps it down until the
+    worker's log (``log``) says what became of the held message (Celery abandons a
+    message whose acknowledgement the lost connection makes impossible), and starts it
+    again, empty. Events, not sleeps: the outage falls inside the message on a fast
+    machine and a slow one alike (a fixed 0.5 s let a 0.49 s message finish first).
+    ``ended_while_down``: whether that message's fate was logged before the restart."""
 
-
-class BrokerOutage(threading.Thread):
-    """Kills ``broker`` once the worker whose log is ``log`` has held a message
-    received after this thread started for ``after_s``, keeps it down until the
-    worker's log says what became of that message (Celery abandons a message whose
-    acknowledgement the lost connection makes impossible), and starts it again,
-    empty. Events, not sleeps: the outage falls inside the message on a fast machine
-    and a slow one alike (a fixed 0.5 s let a 0.49 s message finish first). Afterwards
-    ``task`` is that message's id and ``ended_while_down`` whether its fate was logged
-    before the restart."""
-
-    def __init__(self, log: Path, broker: PrivateRedis, after_s: float = 0.05,
-                 timeout_s: float = 60.0) -> None:
-        super().__init__(daemon=True)
-        self.log, self.broker, self.after_s, self.timeout_s = log, broker, after_s, timeout_s
-        self.before = set(_task_ids(self._text(), "received"))
-        self.task: str | None = None
+    def __init__(self, log: Path, broker: PrivateRedis, timeout_s: float = 60.0) -> None:
+        self.log, self.broker, self.timeout_s = log, broker, timeout_s
         self.ended_while_down = False
 
-    def _text(self) -> str:
-        return self.log.read_text(errors="replace") if self.log.exists() else ""
-
-    def run(self) -> None:
+    def __call__(self, task: str) -> None:
+        self.broker.kill()
         deadline = time.monotonic() + self.timeout_s
-        seen: dict[str, float] = {}
-        while self.task is None and time.monotonic() < deadline:
-            time.sleep(0.01)
-            text = self._text()
-            done = set(_task_ids(text, "succeeded"))
-            now = time.monotonic()
-            for tid in _task_ids(text, "received"):
-                if tid in self.before or tid in done:
-                    continue
-                if now - seen.setdefault(tid, now) >= self.after_s:
-                    self.broker.kill()
-                    self.task = tid
-                    break
-        if self.task is None:
-            return
-        while time.monotonic() < deadline:
-            lines = [ln for ln in self._text().splitlines() if f"[{self.task}]" in ln]
-            if any("received" not in ln for ln in lines):
-                self.ended_while_down = True
-                break
+        while time.monotonic() < deadline and not self.ended_while_down:
+            lines = [ln for ln in _read(self.log).splitlines() if f"[{task}]" in ln]
+            self.ended_while_down = any("received" not in ln for ln in lines)
             time.sleep(0.02)
         self.broker.start()

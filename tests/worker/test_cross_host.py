@@ -87,7 +87,7 @@ def test_a_worker_host_cut_off_mid_iteration_costs_time_not_correctness(
         # messages of half a second: a gradient makes 4 (2 a worker) however fast the
         # machine, so worker 1 gets one of the last batch to be cut off in
         ev = CeleryEvaluator(app, workers=2, message_s=0.5, late_factor=2.0, min_late_s=1.0)
-        cutter = MidIterationTrigger(logs[0], ev, lambda: link.cut(0))
+        cutter = MidIterationTrigger(logs[0], ev, lambda _task: link.cut(0))
         cutter.start()
         solve(SPEC, ev, tmp_path / "run")
         cutter.stop.set()

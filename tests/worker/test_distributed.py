@@ -111,7 +111,7 @@ def test_a_worker_killed_mid_iteration_costs_time_not_correctness(
         ev = cluster.evaluator(message_s=0.25, late_factor=2.0, min_late_s=1.0)
         log = cluster.workers.log(0)
         assert log is not None
-        killer = MidIterationTrigger(log, ev, lambda: cluster.workers.kill(0), after_s=0.1)
+        killer = MidIterationTrigger(log, ev, lambda _task: cluster.workers.kill(0), after_s=0.1)
         killer.start()
         solve(tiny_solve_spec, ev, tmp_path / "run")
         killer.stop.set()
@@ -170,10 +170,12 @@ def test_a_broker_restart_mid_batch_costs_time_not_correctness(
             log = cluster.workers.log(0)
             assert log is not None
             outage = BrokerOutage(log, broker)
-            outage.start()
+            trigger = MidIterationTrigger(log, ev, outage, after_s=0.05, after_batches=1)
+            trigger.start()
             got = ev.evaluate(tiny_solve_spec, batch)
-            outage.join(10)
-            assert outage.task is not None, "the worker never held a message of the batch"
+            trigger.stop.set()
+            trigger.join(10)
+            assert trigger.task is not None, "the worker never held a message of the batch"
             assert outage.ended_while_down, "the worker did not finish its message in the outage"
             assert ev.stats.resubmitted >= 1
             ref = SerialEvaluator().evaluate(tiny_solve_spec, batch)
