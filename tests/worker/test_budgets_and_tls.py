@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -94,13 +95,19 @@ def tls_redis(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[int, P
                             stderr=subprocess.DEVNULL)
     settings = WorkerSettings(broker_url=_url(port, password, d / "ca.pem"))
     try:
-        for _ in range(100):
+        # until it answers, not a number of tries: a refused connection returns at once,
+        # and 100 of them passed before redis-server was listening on a fast host
+        deadline = time.monotonic() + 30.0
+        while True:
             try:
                 settings.check_broker(timeout_s=0.5)
                 break
             except SettingsError:
                 if proc.poll() is not None:
                     pytest.skip("redis-server did not start on TLS (built without it?)")
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.05)
         yield port, d / "ca.pem", password
     finally:
         proc.terminate()
