@@ -61,8 +61,13 @@ class StudyComparison(BaseModel):
     name: str
     status: str
     parameters: list[str]
+    swept: list[str] = Field(description="the parameters the variants set to two values or "
+                                         "more: those a measure is drawn against")
     measures: list[str]
     rows: list[dict[str, Any]] = Field(description="one per variant: its parameters' "
                                                    "values and its measures")
     series: dict[str, dict[str, list[Any]]] = Field(
         description="per parameter: x (its values) and each measure, variant by variant")
+    references: dict[str, dict[str, Any]] = Field(
+        description="per measure of the plots: the paper's model and its subjects "
+                    "(label, unit, model, subjects_min, subjects_max, subjects_mean, source)")

@@ -4,8 +4,8 @@ machine (or on Celery workers with ``--broker``) and compare them.
 DIR holds ``study.db`` (the study and its jobs; running the command again on the same
 DIR resumes it), one folder per variant (``NN-<overrides>``, and ``base`` for a warm
 start's base job: the solve's state, result.json, exports and report), and the
-comparison: ``comparison.csv`` (one row per variant) and ``comparison.png`` (each
-measure against each parameter).
+comparison: ``comparison.csv`` (one row per variant) and ``comparison.png`` (every
+variant's jump and lift-off beside the paper's, and each against each swept parameter).
 """
 
 from __future__ import annotations
@@ -36,40 +36,14 @@ def folder_name(position: int, overrides: dict[str, Any]) -> str:
 
 def write_comparison(out: Path, table: dict[str, Any]) -> None:
     """comparison.csv and comparison.png of a study's comparison table."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from msk_cli.study_figure import draw
 
     rows = table["rows"]
     with open(out / "comparison.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]) if rows else ["position"])
         writer.writeheader()
         writer.writerows([{k: _cell(v) for k, v in r.items()} for r in rows])
-    measures = ["jump_height_m", "liftoff_time_s"]
-    params = table["parameters"] or ["position"]
-    fig, axes = plt.subplots(len(measures), len(params), squeeze=False,
-                             figsize=(4.5 * len(params), 3.2 * len(measures)))
-    for j, p in enumerate(params):
-        s = table["series"].get(p) or {"x": [r["position"] for r in rows],
-                                       **{m: [r[m] for r in rows] for m in measures}}
-        numeric = all(isinstance(x, int | float) for x in s["x"])
-        for i, m in enumerate(measures):
-            ax = axes[i][j]
-            xs = s["x"] if numeric else list(range(len(s["x"])))
-            pts = [(x, y) for x, y in zip(xs, s[m], strict=True) if y is not None]
-            ax.plot([x for x, _ in pts], [y for _, y in pts], "o-")
-            if m == "liftoff_time_s":
-                ax.axhline(0.30, color="grey", ls="--", lw=1, label="subjects (0.30 s)")
-                ax.legend(fontsize=8)
-            if not numeric:
-                ax.set_xticks(xs, [str(x) for x in s["x"]], rotation=30, fontsize=7)
-            ax.set_xlabel(p)
-            ax.set_ylabel(m)
-    fig.suptitle(table["name"])
-    fig.tight_layout()
-    fig.savefig(out / "comparison.png", dpi=120)
-    plt.close(fig)
+    draw(table, out / "comparison.png")
 
 
 def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | None,

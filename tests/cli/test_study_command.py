@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from msk_cli.main import main
+from msk_cli.study_figure import panels, variant_label
 from msk_cli.study_run import load_study, write_comparison
 from msk_services.evaluators import SerialEvaluator
 from msk_services.oracle import JumpOracle
@@ -53,12 +54,47 @@ def test_the_gas_onset_example_bounds_gas_from_the_start(tmp_path: Path) -> None
         assert [int(k) for k in (ub[:, gas] == 0).nonzero()[0]] == list(range(last + 1))
         assert np.count_nonzero(ub < 1) == last + 1
     write_comparison(tmp_path, {"name": "gas", "parameters": ["excitation_bounds"],
-                                "series": {}, "rows": [
+                                "swept": [], "series": {}, "rows": [
         {"position": 0, "excitation_bounds": study.overrides()[0]["excitation_bounds"],
          "jump_height_m": 0.35, "liftoff_time_s": 0.26}]})
     with open(tmp_path / "comparison.csv") as f:
         cell = next(csv.DictReader(f))["excitation_bounds"]
     assert json.loads(cell) == [{"muscle": "GAS", "from_s": 0.0, "to_s": 0.06, "upper": 0.0}]
+
+
+def test_the_figure_draws_a_measure_only_against_a_swept_parameter() -> None:
+    """Every study gets the per-variant row (jump and lift-off of each variant beside the
+    paper); only a swept parameter adds a row of measures against it."""
+    assert panels({"swept": []}) == [("variants", "jump_height_m"),
+                                     ("variants", "liftoff_time_s")]
+    assert panels({"swept": ["model.tau_rise_s"]})[2:] == [
+        ("model.tau_rise_s", "jump_height_m"), ("model.tau_rise_s", "liftoff_time_s")]
+    params = ["model.strength_scale.VAS", "excitation_bounds"]
+    assert variant_label({"position": 0, "model.strength_scale.VAS": None,
+                          "excitation_bounds": None}, params) == "0: base spec"
+    bounds = [{"muscle": "GAS", "from_s": 0.0, "to_s": 0.06, "upper": 0.0}]
+    label = variant_label({"position": 3, "model.strength_scale.VAS": 1.2,
+                           "excitation_bounds": bounds}, params)
+    assert label.startswith("3: model.strength_scale.VAS=1.2, excitation_bounds=[{")
+    assert len(label) <= len("3: model.strength_scale.VAS=1.2, excitation_bounds=") + 40
+    assert label.endswith("…")  # a long value is cut, not the figure
+
+
+def test_the_what_if_example_changes_one_thing_per_variant_from_the_papers_problem() -> None:
+    """The paper's spec from its default guess, 20 iterations per variant: the base, then
+    a strength, a curve, an activation, the forefoot, the ground, eq. 11's weight, the
+    ligaments and the step, each alone."""
+    study = load_study(ROOT / "examples" / "study-what-ifs.json")
+    paper = load_spec(ROOT / "examples" / "paper-squat-jump.json")
+    assert study.base.optimizer.max_iterations == 20
+    assert study.base.model_copy(update={"optimizer": paper.optimizer}) == paper
+    assert study.warm_start is False
+    overrides = study.overrides()
+    assert overrides[0] == {} and len(overrides) == 13
+    def topic(path: str) -> str:  # model.strength_scale.SOL -> strength, model.mtp_* -> mtp
+        return path.removeprefix("model.").split("_")[0].split(".")[0]
+
+    assert all(len({topic(p) for p in o}) == 1 for o in overrides[1:])
 
 
 def test_the_starts_example_is_the_papers_problem_from_four_starts() -> None:

@@ -95,6 +95,39 @@ def test_a_short_optimization_raises_the_jump(small_spec: ProblemSpec,
     assert (tmp_path / "state.npz").exists() and (tmp_path / "spec.json").exists()
 
 
+WHAT_IFS: dict[str, dict[str, object]] = {
+    "stronger vasti": {"strength_scale": {"VAS": 1.2}},
+    "stronger plantarflexors": {"strength_scale": {"SOL": 1.5, "GAS": 1.5}},
+    "narrow force-length curve": {"force_length_width": 0.45},
+    "wide force-length curve": {"force_length_width": 1.0},
+    "slow activation rise": {"tau_rise_s": 0.05},
+    "free toes": {"mtp_stiffness_nm_per_rad": 0.0, "mtp_damping_nms_per_rad": 0.0},
+    "slippery ground": {"ground": {"mu": 0.3}},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", WHAT_IFS.values(), ids=WHAT_IFS.keys())
+def test_every_what_if_optimizes_like_the_base_problem(small_spec: ProblemSpec,
+                                                       evaluator: LocalEvaluator,
+                                                       model: dict[str, object]) -> None:
+    """Another strength, another curve, another activation, forefoot or ground: each
+    takes an accepted step on every one of its iterations and raises the objective, as
+    the base problem does. A what-if that stops after its first step (a kinked
+    objective once stopped one before it began) fails here."""
+    spec = small_spec.model_validate({**small_spec.model_dump(), "model": model,
+                                      "optimizer": {**small_spec.optimizer.model_dump(),
+                                                    "max_iterations": 4}})
+    start = JumpOracle(spec, evaluator)
+    objective0 = start.evaluate(start.initial_guess()).outcome.objective
+    result = solve(spec, evaluator)
+    assert result.status is Status.ITERATION_LIMIT, result.message
+    assert result.iterations == 4
+    objectives = [it.objective for it in result.optimization.history]
+    assert all(b > a for a, b in zip([objective0, *objectives[:-1]], objectives, strict=True))
+    assert -result.optimization.f > objective0 + 0.01  # at least 1 cm in four steps
+
+
 @pytest.mark.slow
 def test_a_solve_keeps_its_excitation_bounds(small_spec: ProblemSpec,
                                             evaluator: LocalEvaluator) -> None:

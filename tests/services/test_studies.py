@@ -21,7 +21,7 @@ from msk_services.spec import ProblemSpec
 from msk_services.sqlstore import SqlJobStore, sqlite_url
 from msk_services.studies.spec import StudySpec
 from msk_services.studies.store import WAITING, StudyStore
-from msk_services.studies.views import comparison, study_view
+from msk_services.studies.views import MEASURES, RESULT_FIELDS, comparison, study_view
 from tests.postgres import Postgres
 
 POSTGRES = Postgres(f"msk_study_test_{os.getpid()}")
@@ -45,6 +45,34 @@ def store(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[SqlJobStor
 
 def study(**fields: Any) -> StudySpec:
     return StudySpec.model_validate({"name": "rise", "base": TINY, **fields})
+
+
+def _view(overrides: list[dict[str, Any]]) -> dict[str, Any]:
+    spec = study(variants=overrides)
+    return {"id": "s", "name": "s", "status": "finished", "parameters": spec.parameters(),
+            "variants": [{"position": i, "job_id": f"j{i}", "status": "converged",
+                          "overrides": o, **dict.fromkeys((*MEASURES, *RESULT_FIELDS), 0.3)}
+                         for i, o in enumerate(overrides)]}
+
+
+def test_only_a_parameter_set_to_two_values_is_swept() -> None:
+    """A measure can be drawn against a parameter only where the variants set it to two
+    values or more; a one-at-a-time study sweeps nothing, and the comparison carries the
+    paper's model and subjects for the per-variant plots."""
+    one_at_a_time = comparison(_view([{}, {"model.strength_scale.VAS": 1.2},
+                                      {"model.tau_rise_s": 0.05}]))
+    assert one_at_a_time["parameters"] == ["model.strength_scale.VAS", "model.tau_rise_s"]
+    assert one_at_a_time["swept"] == []
+    assert one_at_a_time["rows"][0]["model.tau_rise_s"] is None  # the base spec's value
+    refs = one_at_a_time["references"]
+    assert set(refs) == set(MEASURES)
+    assert refs["jump_height_m"]["model"] == 0.369 and refs["liftoff_time_s"]["model"] == 0.26
+    mixed = comparison(_view([{"model.tau_rise_s": 0.03}, {"model.tau_rise_s": 0.05},
+                              {"model.ground.mu": 0.3}, {"model.tau_rise_s": 0.05}]))
+    assert mixed["swept"] == ["model.tau_rise_s"]
+    bounds = [{"muscle": "GAS", "to_s": t, "upper": 0.0} for t in (0.04, 0.06)]
+    listed = comparison(_view([{"excitation_bounds": [b]} for b in bounds]))
+    assert listed["swept"] == ["excitation_bounds"]  # values compared as JSON
 
 
 def test_a_grid_is_the_cartesian_product_first_path_slowest() -> None:

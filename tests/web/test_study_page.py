@@ -1,6 +1,7 @@
 """The study page in a real Chromium: a 2-variant study run by the session's server shows
 its variants table, each measure against the varied parameter, and both variants
-overlaid on the paper's figures with a legend, in their own colours."""
+overlaid on the paper's figures with a legend, in their own colours; a one-at-a-time
+study shows each variant beside the paper instead."""
 
 from __future__ import annotations
 
@@ -16,9 +17,13 @@ TINY: dict[str, Any] = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15,
 def _finished_study(server: Server) -> dict[str, Any]:
     made = server.api("POST", "/studies", {"name": "web-rise", "base": TINY,
                                            "grid": {"model.tau_rise_s": [0.022, 0.06]}})
+    return _wait(server, made["id"])
+
+
+def _wait(server: Server, study_id: str) -> dict[str, Any]:
     deadline = time.monotonic() + 300
     while True:
-        study: dict[str, Any] = server.api("GET", f"/studies/{made['id']}")
+        study: dict[str, Any] = server.api("GET", f"/studies/{study_id}")
         if study["status"] not in ("queued", "running"):
             return study
         assert time.monotonic() < deadline, f"study still {study['status']}; log {server.log}"
@@ -38,6 +43,10 @@ def test_the_study_page_compares_every_variant(server: Server, page: Any) -> Non
     for i in range(2):  # each finished variant's jump in the step limit, a number in cm
         limit = float(rows.nth(i).locator('[data-col="step-limit"]').inner_text())
         assert 0.0 < limit < 100.0
+    dots = page.locator('.variant-bars[data-measure="jump_height_m"] .bar-dot')
+    dots.first.wait_for()
+    assert dots.count() == 2  # one panel, drawn whole
+    assert not page.locator("#study-measures").evaluate("e => e.parentElement.hidden")
     jump = page.locator('[data-plot="measure-jump-model.tau_rise_s"]')
     jump.locator("canvas").first.wait_for()
     page.locator('[data-plot="measure-liftoff-model.tau_rise_s"] canvas').first.wait_for()
@@ -52,3 +61,42 @@ def test_the_study_page_compares_every_variant(server: Server, page: Any) -> Non
         page.locator(f'[data-plot="{name}"] canvas').first.wait_for()
     shot(page, "study-page", full_page=True)
     page.locator("#study-delete").wait_for()
+
+
+def test_a_one_at_a_time_study_shows_each_variant_beside_the_paper(server: Server,
+                                                                    page: Any) -> None:
+    """Five variants, each changing something else: no measure has an axis, so the page
+    shows every variant's jump and lift-off as a dot on one scale with the paper's model,
+    one 'sets' column instead of a column per parameter, and one legend for the overlays."""
+    variants = [{}, {"model.strength_scale.VAS": 1.2}, {"model.tau_rise_s": 0.05},
+                {"model.ground.mu": 0.3}, {"model.force_length_width": 0.45}]
+    made = server.api("POST", "/studies", {"name": "web-what-ifs", "base": TINY,
+                                           "variants": variants})
+    study = _wait(server, made["id"])
+    assert study["status"] == "finished", study
+    table = server.api("GET", f"/studies/{made['id']}/compare")
+    assert table["swept"] == []
+    assert table["references"]["jump_height_m"]["model"] == 0.369
+    page.goto(f"{server.url}/#/studies/{made['id']}")
+    rows = page.locator("#variants-table tbody tr")
+    rows.first.wait_for()
+    assert rows.count() == 5
+    sets = [rows.nth(i).locator('[data-col="sets"]').inner_text() for i in range(5)]
+    assert sets == ["base spec", "model.strength_scale.VAS=1.2", "model.tau_rise_s=0.05",
+                    "model.ground.mu=0.3", "model.force_length_width=0.45"]
+    for measure, shown_as in (("jump_height_m", lambda x: f"{100 * x:.1f} cm"),
+                              ("liftoff_time_s", lambda x: f"{x:.3f} s")):
+        panel = page.locator(f'.variant-bars[data-measure="{measure}"]')
+        panel.wait_for()
+        assert panel.locator(".bar-row").count() == 5
+        assert panel.locator(".bar-dot").count() == 5  # every variant has a result
+        assert panel.locator(".bar-mark.model").count() == 5  # the paper's model, each row
+        for v in study["variants"]:
+            value = panel.locator(f'.bar-row[data-job="{v["job_id"]}"] .bar-value')
+            assert value.inner_text() == shown_as(v[measure])
+    assert page.locator("#study-measures").evaluate("e => e.parentElement.hidden")
+    page.locator('[data-plot="grf-vertical"] canvas').first.wait_for()
+    assert page.locator("#study-legend .swatch").count() == 5
+    assert not page.locator('[data-plot="grf-vertical"] .u-legend').is_visible()
+    assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
+    shot(page, "study-what-ifs", full_page=True)

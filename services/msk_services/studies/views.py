@@ -9,10 +9,12 @@ and the knee-flexor onsets (``onset_<M>_s`` of ``KNEE_FLEXORS``, s from the star
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 from typing import Any
 
 from msk_services.jobs import Job, JobProgress, JobStatus, UnknownJobError
+from msk_services.results.paper import PAPER
 from msk_services.sqlstore import SqlJobStore
 from msk_services.studies.store import WAITING, Study, StudyVariant
 
@@ -96,9 +98,12 @@ def study_view(store: SqlJobStore, study: Study) -> dict[str, Any]:
 
 def comparison(view: dict[str, Any]) -> dict[str, Any]:
     """The comparison of a study view: ``rows`` (one per variant: position, job_id,
-    status, each parameter's value, the measures and result fields) and, per parameter,
-    the ``series`` of each measure against it (variants that set it, in variant order;
-    None where a variant has no value yet)."""
+    status, each parameter's value, the measures and result fields), per parameter the
+    ``series`` of each measure against it (variants that set it, in variant order; None
+    where a variant has no value yet), and ``swept``: the parameters the variants set to
+    two values or more, the only ones a measure can be drawn against (a one-at-a-time
+    study sets each of its parameters once), and ``references``: the paper's model and
+    its subjects for each of ``MEASURES`` (``results.paper.PAPER``)."""
     params: list[str] = view["parameters"]
     keys = (*MEASURES, *RESULT_FIELDS)
     rows = [{"position": r["position"], "job_id": r["job_id"], "status": r["status"],
@@ -109,5 +114,7 @@ def comparison(view: dict[str, Any]) -> dict[str, Any]:
         having = [r for r in rows if r[p] is not None]
         series[p] = {"x": [r[p] for r in having], "job_id": [r["job_id"] for r in having],
                      **{k: [r[k] for r in having] for k in keys}}
+    swept = [p for p in params if len({json.dumps(x) for x in series[p]["x"]}) >= 2]
     return {"id": view["id"], "name": view["name"], "status": view["status"],
-            "parameters": params, "measures": list(keys), "rows": rows, "series": series}
+            "parameters": params, "swept": swept, "measures": list(keys), "rows": rows,
+            "series": series, "references": {m: dict(PAPER[m]) for m in MEASURES}}

@@ -1,8 +1,10 @@
-// Studies: #/studies (the list) and #/studies/ID (one study): the variants table, each measure
-// against each parameter, and every finished variant overlaid on the paper's figures.
+// Studies: #/studies (the list) and #/studies/ID (one study): the variants table, every
+// variant's jump and lift-off beside the paper's, each measure against each parameter the
+// variants sweep, and every finished variant overlaid on the paper's figures.
 
 import { api, errorText } from "./api.js";
 import { badge, clear, h, num, toast, when } from "./util.js";
+import { variantBars, variantLabel } from "./study_bars.js";
 import { measurePlot, overlayPlot, variantColor } from "./study_plot.js";
 
 const ACTIVE = new Set(["queued", "running"]);
@@ -35,15 +37,21 @@ export async function renderStudies(view, scope, id) {
 
 function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, dec); }
 
+// up to this many parameters get a column each; more (a one-at-a-time study) share one
+const PARAMETER_COLUMNS = 3;
+
 function variantsTable(study) {
-  const params = study.parameters;
-  const head = ["#", ...params, "status", "iterations", "jump (cm)", "step limit (cm)",
-    "lift-off (s)", "job"];
+  const each = study.parameters.length <= PARAMETER_COLUMNS;
+  const params = each ? study.parameters : [];
+  const head = ["#", ...(each ? params : ["sets"]), "status", "iterations", "jump (cm)",
+    "step limit (cm)", "lift-off (s)", "job"];
+  const set = (v, p) => (p in v.overrides ? JSON.stringify(v.overrides[p]) : "–");
   const cm = (x) => (x === null || x === undefined ? "–" : num(100 * x, 1));
   const body = study.variants.map((v) => h("tr", { "data-job": v.job_id },
     h("td", { class: "num" }, h("span", { class: "swatch",
       style: { borderColor: variantColor(v.position) } }), String(v.position)),
-    ...params.map((p) => h("td", { class: "num" }, JSON.stringify(v.overrides[p] ?? null))),
+    ...(each ? params.map((p) => h("td", { class: "num" }, set(v, p)))
+      : [h("td", { "data-col": "sets" }, variantLabel(v.overrides, Object.keys(v.overrides)))]),
     h("td", {}, badge(v.status)),
     h("td", { class: "num" }, `${v.iterations_done}/${v.max_iterations ?? "?"}`),
     h("td", { class: "num" }, cm(v.jump_height_m)),
@@ -55,11 +63,13 @@ function variantsTable(study) {
     h("thead", {}, h("tr", {}, ...head.map((c) => h("th", {}, c)))), h("tbody", {}, body));
 }
 
-async function measures(parent, scope, study, plots) {
+async function measures(barsPanel, parent, scope, study, plots) {
   const table = await api(`/studies/${study.id}/compare`, { signal: scope.signal });
-  for (const p of table.parameters) {
+  barsPanel.append(...variantBars(table));
+  const swept = table.swept.filter((p) => table.series[p].x.every((x) => typeof x === "number"));
+  parent.parentElement.hidden = !swept.length;  // a one-at-a-time study has no axis to draw on
+  for (const p of swept) {
     const s = table.series[p];
-    if (!s.x.every((x) => typeof x === "number")) continue;
     plots.push(await measurePlot(parent, { id: `measure-jump-${p}`, title: `Jump height against ${p}`,
       param: p, measure: "jump height (m)", xs: s.x, ys: s.jump_height_m, unit: "m" }));
     plots.push(await measurePlot(parent, { id: `measure-liftoff-${p}`,
@@ -68,33 +78,56 @@ async function measures(parent, scope, study, plots) {
   }
 }
 
-async function overlays(parent, scope, study, plots) {
+// more finished variants than this share one legend above the overlays, not one per plot
+const LEGEND_PER_PLOT = 4;
+
+async function overlays(parent, legend, scope, study, plots) {
   const done = study.variants.filter((v) => ENDED.has(v.status));
   if (!done.length) {
     parent.append(h("p", { class: "muted" }, "The overlays appear as variants finish."));
     return;
   }
+  const shared = done.length > LEGEND_PER_PLOT;
+  parent.classList.toggle("shared-legend", shared);
+  if (shared) {
+    legend.append(...done.map((v) => h("span", {}, h("span", { class: "swatch",
+      style: { borderColor: variantColor(v.position) } }),
+      `${v.position}: ${variantLabel(v.overrides, Object.keys(v.overrides))}`)));
+  }
   const trajs = await Promise.all(done.map((v) => api(`/jobs/${v.job_id}/trajectory?fps=100`,
     { signal: scope.signal }).catch(() => null)));
   for (const [id, title, unit, pick] of FIGURES) {
     const traces = done.map((v, i) => trajs[i] && pick(trajs[i]) ? { index: v.position,
-      label: `${v.position}: ${Object.entries(v.overrides).map(([k, x]) => `${k}=${x}`).join(", ")}`,
+      label: `${v.position}: ${variantLabel(v.overrides, Object.keys(v.overrides))}`,
       time: trajs[i].time, values: pick(trajs[i]) } : null).filter(Boolean);
     if (traces.length) plots.push(await overlayPlot(parent, { id, title, yLabel: unit, traces }));
   }
+}
+
+/** The study page's empty panels, appended to `view` in page order. */
+function studyPanels(view) {
+  const p = {
+    header: h("div", { class: "panel" }),
+    tablePanel: h("div", { class: "panel" }),
+    barsPanel: h("div", { class: "grid2", id: "study-bars" }),
+    measurePanel: h("div", { class: "grid2", id: "study-measures" }),
+    overlayPanel: h("div", { class: "grid3", id: "study-overlays" }),
+    overlayLegend: h("div", { class: "legend-row", id: "study-legend" }),
+  };
+  view.append(p.header, p.tablePanel,
+    h("div", { class: "panel" }, h("h2", {}, "Every variant beside the paper"), p.barsPanel),
+    h("div", { class: "panel" }, h("h2", {}, "Measures against the parameter"), p.measurePanel),
+    h("div", { class: "panel" }, h("h2", {}, "Every variant on the paper's figures"),
+      p.overlayLegend, p.overlayPanel));
+  return p;
 }
 
 async function renderStudy(view, scope, id) {
   let study = await api(`/studies/${id}`, { signal: scope.signal });
   const plots = [];
   scope.onDispose(() => plots.splice(0).forEach((p) => p.destroy()));
-  const header = h("div", { class: "panel" });
-  const tablePanel = h("div", { class: "panel" });
-  const measurePanel = h("div", { class: "grid2", id: "study-measures" });
-  const overlayPanel = h("div", { class: "grid3", id: "study-overlays" });
-  view.append(header, tablePanel,
-    h("div", { class: "panel" }, h("h2", {}, "Measures against the parameter"), measurePanel),
-    h("div", { class: "panel" }, h("h2", {}, "Every variant on the paper's figures"), overlayPanel));
+  const { header, tablePanel, barsPanel, measurePanel, overlayPanel, overlayLegend } =
+    studyPanels(view);
 
   const act = (path, method, after) => async () => {
     try { await api(path, { method }); after(); } catch (err) { toast(errorText(err)); }
@@ -114,10 +147,12 @@ async function renderStudy(view, scope, id) {
   }
   async function drawPlots() {
     plots.splice(0).forEach((p) => p.destroy());
+    clear(barsPanel);
     clear(measurePanel);
     clear(overlayPanel);
-    await measures(measurePanel, scope, study, plots);
-    await overlays(overlayPanel, scope, study, plots);
+    clear(overlayLegend);
+    await measures(barsPanel, measurePanel, scope, study, plots);
+    await overlays(overlayPanel, overlayLegend, scope, study, plots);
   }
   async function refresh() {
     study = await api(`/studies/${id}`, { signal: scope.signal });

@@ -36,6 +36,8 @@ function hlines(lines) {
       if (l.label) {
         ctx.fillStyle = l.color || "#5f6b7a";
         ctx.font = `${11 * devicePixelRatio}px system-ui, sans-serif`;
+        ctx.textAlign = "left";  // uPlot leaves the y axis's "right" set
+        ctx.textBaseline = "alphabetic";
         ctx.fillText(l.label, left + 4 * devicePixelRatio, y - 4 * devicePixelRatio);
       }
       ctx.restore();
