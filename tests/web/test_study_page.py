@@ -99,4 +99,9 @@ def test_a_one_at_a_time_study_shows_each_variant_beside_the_paper(server: Serve
     assert page.locator("#study-legend .swatch").count() == 5
     assert not page.locator('[data-plot="grf-vertical"] .u-legend').is_visible()
     assert page.evaluate("document.documentElement.scrollWidth <= window.innerWidth")
+    # past the ten colours a variant's line (and swatch) is dashed, then dotted
+    dashes = page.evaluate("""import('/static/study_plot.js').then((m) =>
+        [0, 9, 10, 19, 20, 30].map((i) => m.variantDash(i) ?? null))""")
+    assert dashes == [None, None, [7, 4], [7, 4], [2, 3], None]
+    assert rows.first.locator(".swatch").evaluate("e => e.style.borderTopStyle") == "solid"
     shot(page, "study-what-ifs", full_page=True)

@@ -5,7 +5,7 @@
 import { api, errorText } from "./api.js";
 import { badge, clear, h, num, toast, when } from "./util.js";
 import { variantBars, variantLabel } from "./study_bars.js";
-import { measurePlot, overlayPlot, variantColor } from "./study_plot.js";
+import { measurePlot, overlayPlot, variantColor, variantDash } from "./study_plot.js";
 
 const ACTIVE = new Set(["queued", "running"]);
 const ENDED = new Set(["converged", "stalled", "iteration_limit"]);
@@ -35,6 +35,13 @@ export async function renderStudies(view, scope, id) {
       : h("p", { class: "muted" }, "No study yet: POST /studies, or msk study SPEC.json.")));
 }
 
+/** A legend swatch drawn as the variant's line is: its colour, solid, dashed or dotted. */
+function swatchStyle(position) {
+  const dash = variantDash(position);
+  return { borderColor: variantColor(position),
+    borderTopStyle: dash ? (dash[0] > 3 ? "dashed" : "dotted") : "solid" };
+}
+
 function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, dec); }
 
 // up to this many parameters get a column each; more (a one-at-a-time study) share one
@@ -49,7 +56,7 @@ function variantsTable(study) {
   const cm = (x) => (x === null || x === undefined ? "–" : num(100 * x, 1));
   const body = study.variants.map((v) => h("tr", { "data-job": v.job_id },
     h("td", { class: "num" }, h("span", { class: "swatch",
-      style: { borderColor: variantColor(v.position) } }), String(v.position)),
+      style: swatchStyle(v.position) }), String(v.position)),
     ...(each ? params.map((p) => h("td", { class: "num" }, set(v, p)))
       : [h("td", { "data-col": "sets" }, variantLabel(v.overrides, Object.keys(v.overrides)))]),
     h("td", {}, badge(v.status)),
@@ -91,7 +98,7 @@ async function overlays(parent, legend, scope, study, plots) {
   parent.classList.toggle("shared-legend", shared);
   if (shared) {
     legend.append(...done.map((v) => h("span", {}, h("span", { class: "swatch",
-      style: { borderColor: variantColor(v.position) } }),
+      style: swatchStyle(v.position) }),
       `${v.position}: ${variantLabel(v.overrides, Object.keys(v.overrides))}`)));
   }
   const trajs = await Promise.all(done.map((v) => api(`/jobs/${v.job_id}/trajectory?fps=100`,

@@ -10,6 +10,11 @@ export const VARIANT_COLORS = ["#1d2330", "#e07b00", "#2f6fb3", "#2e7d4f", "#c03
 
 export const variantColor = (i) => VARIANT_COLORS[i % VARIANT_COLORS.length];
 
+// past the ten colours a variant's line is dashed, then dotted, so none looks like another
+const VARIANT_DASHES = [undefined, [7, 4], [2, 3]];
+export const variantDash = (i) =>
+  VARIANT_DASHES[Math.floor(i / VARIANT_COLORS.length) % VARIANT_DASHES.length];
+
 let ready = null;
 function uplot() {
   if (!ready) {
@@ -106,6 +111,6 @@ export async function overlayPlot(parent, { id, title, yLabel, traces }) {
   const data = await join(traces.map((t) => [t.time, t.values]));
   return chart(parent, { id, title, yLabel, xLabel: "time (s)", height: 200,
     series: traces.map((t, i) => ({ label: t.label, color: variantColor(t.index ?? i),
-      width: i === 0 ? 2 : 1.6 })),
+      dash: variantDash(t.index ?? i), width: i === 0 ? 2 : 1.6 })),
     data });
 }
