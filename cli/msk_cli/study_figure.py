@@ -42,7 +42,7 @@ def draw(table: dict[str, Any], path: Path) -> None:
     layout = panels(table)
     n_rows = len(layout) // len(MEASURES)
     bar_height = max(2.4, 0.32 * len(rows) + 1.2)
-    fig, axes = plt.subplots(n_rows, len(MEASURES), squeeze=False,
+    fig, axes = plt.subplots(n_rows, len(MEASURES), squeeze=False, layout="constrained",
                              figsize=(13.0, bar_height + 3.0 * (n_rows - 1)),
                              gridspec_kw={"height_ratios": [bar_height] + [3.0] * (n_rows - 1)})
     for k, (param, measure) in enumerate(layout):
@@ -52,7 +52,6 @@ def draw(table: dict[str, Any], path: Path) -> None:
         else:
             _against(ax, table["series"][param], param, measure)
     fig.suptitle(table["name"])
-    fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
 
@@ -64,9 +63,13 @@ def _bars(ax: Any, rows: list[dict[str, Any]], parameters: list[str], measure: s
     ref = PAPER[measure]
     ys = list(range(len(rows)))
     values = [r[measure] for r in rows]
-    ax.barh(ys, [0.0 if v is None else scale * v for v in values], color="#2b6cb0")
+    marks = [ref["model"], ref["subjects_max"], ref["subjects_mean"]]
+    finite = [scale * v for v in [*values, *marks] if v is not None]
+    lo = 0.8 * min(finite)  # the scale starts here, not at zero: the bars start with it
+    ax.barh(ys, [0.0 if v is None else scale * v - lo for v in values], left=lo,
+            color="#2b6cb0")
     for y, v in zip(ys, values, strict=True):
-        ax.text(0.0 if v is None else scale * v, y, " no result" if v is None
+        ax.text(lo if v is None else scale * v, y, " no result" if v is None
                 else f" {scale * v:.1f}" if unit == "cm" else f" {v:.3f}",
                 va="center", fontsize=8)
     ax.set_yticks(ys, [variant_label(r, parameters) for r in rows], fontsize=8)
@@ -79,8 +82,7 @@ def _bars(ax: Any, rows: list[dict[str, Any]], parameters: list[str], measure: s
                    label=f"subjects' mean ({scale * ref['subjects_mean']:g} {unit})")
     ax.axvline(scale * ref["model"], color="#c05621", lw=1.2,
                label=f"paper's model ({scale * ref['model']:g} {unit})")
-    finite = [scale * v for v in values if v is not None] + [scale * ref["model"]]
-    ax.set_xlim(0.8 * min(finite), 1.08 * max([*finite, scale * (ref["subjects_max"] or 0)]))
+    ax.set_xlim(lo, 1.08 * max(finite))
     ax.set_xlabel(f"{ref['label']} ({unit})")
     ax.legend(fontsize=7, loc="lower right")
 

@@ -80,6 +80,24 @@ def test_the_figure_draws_a_measure_only_against_a_swept_parameter() -> None:
     assert label.endswith("…")  # a long value is cut, not the figure
 
 
+def test_a_study_without_results_still_gets_its_figure(tmp_path: Path) -> None:
+    """A study cancelled before any variant finished has no measure to draw: the figure
+    says "no result" for each variant, beside the paper's references, and lays out
+    without a warning (a label once sat outside the scale and collapsed the layout)."""
+    import warnings
+
+    rows = [{"position": i, "job_id": str(i), "status": "cancelled", "model.tau_rise_s": t,
+             "jump_height_m": None, "liftoff_time_s": None} for i, t in enumerate((0.03, 0.05))]
+    table = {"name": "cancelled", "parameters": ["model.tau_rise_s"],
+             "swept": ["model.tau_rise_s"], "rows": rows, "series": {"model.tau_rise_s": {
+                 "x": [0.03, 0.05], "jump_height_m": [None, None],
+                 "liftoff_time_s": [None, None]}}}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        write_comparison(tmp_path, table)
+    assert (tmp_path / "comparison.png").stat().st_size > 10_000
+
+
 def test_the_what_if_example_changes_one_thing_per_variant_from_the_papers_problem() -> None:
     """The paper's spec from its default guess, 20 iterations per variant: the base, then
     a strength, a curve, an activation, the forefoot, the ground, eq. 11's weight, the
