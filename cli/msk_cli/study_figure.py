@@ -13,8 +13,10 @@ from pathlib import Path
 from typing import Any
 
 from msk_services.results.paper import PAPER
+from msk_services.studies.views import MEASURES
 
-MEASURES = ("jump_height_m", "liftoff_time_s")
+# how each measure is shown: factor from SI, unit, decimals
+SHOWN = {"jump_height_m": (100.0, "cm", 1), "liftoff_time_s": (1.0, "s", 3)}
 MAX_SWEPT_ROWS = 6  # rows of "measure against parameter" at most; the CSV has the rest
 
 
@@ -59,7 +61,7 @@ def draw(table: dict[str, Any], path: Path) -> None:
 def _bars(ax: Any, rows: list[dict[str, Any]], parameters: list[str], measure: str) -> None:
     """One horizontal bar per variant (first at the top), the paper's model and the
     subjects' range or mean as references."""
-    scale, unit = (100.0, "cm") if measure == "jump_height_m" else (1.0, "s")
+    scale, unit, decimals = SHOWN[measure]
     ref = PAPER[measure]
     ys = list(range(len(rows)))
     values = [r[measure] for r in rows]
@@ -69,8 +71,8 @@ def _bars(ax: Any, rows: list[dict[str, Any]], parameters: list[str], measure: s
     ax.barh(ys, [0.0 if v is None else scale * v - lo for v in values], left=lo,
             color="#2b6cb0")
     for y, v in zip(ys, values, strict=True):
-        ax.text(lo if v is None else scale * v, y, " no result" if v is None
-                else f" {scale * v:.1f}" if unit == "cm" else f" {v:.3f}",
+        ax.text(lo if v is None else scale * v, y,
+                " no result" if v is None else f" {scale * v:.{decimals}f}",
                 va="center", fontsize=8)
     ax.set_yticks(ys, [variant_label(r, parameters) for r in rows], fontsize=8)
     ax.set_ylim(len(rows) + 1.6, -0.6)  # first variant on top, room below for the legend
@@ -93,8 +95,7 @@ def _against(ax: Any, series: dict[str, list[Any]], param: str, measure: str) ->
     xs_raw = series["x"]
     numeric = all(isinstance(x, int | float) and not isinstance(x, bool) for x in xs_raw)
     xs = xs_raw if numeric else list(range(len(xs_raw)))
-    scale, axis_label = (100.0, "jump height (cm)") if measure == "jump_height_m" \
-        else (1.0, "lift-off (s)")
+    scale, unit, _ = SHOWN[measure]
     pts = sorted((x, scale * y) for x, y in zip(xs, series[measure], strict=True)
                  if y is not None)
     ax.plot([x for x, _ in pts], [y for _, y in pts], "o-")
@@ -105,7 +106,7 @@ def _against(ax: Any, series: dict[str, list[Any]], param: str, measure: str) ->
     if not numeric:
         ax.set_xticks(xs, [_short(x) for x in xs_raw], rotation=30, fontsize=7)
     ax.set_xlabel(param)
-    ax.set_ylabel(axis_label)
+    ax.set_ylabel(f"{'jump height' if measure == 'jump_height_m' else 'lift-off'} ({unit})")
 
 
 def _short(value: Any, limit: int = 40) -> str:

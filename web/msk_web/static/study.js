@@ -42,6 +42,9 @@ function swatchStyle(position) {
     borderTopStyle: dash ? (dash[0] > 3 ? "dashed" : "dotted") : "solid" };
 }
 
+/** What a variant sets, as "path=value, ..." ("base spec" for nothing). */
+const setsLabel = (v) => variantLabel(v.overrides, Object.keys(v.overrides));
+
 function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, dec); }
 
 // up to this many parameters get a column each; more (a one-at-a-time study) share one
@@ -58,7 +61,7 @@ function variantsTable(study) {
     h("td", { class: "num" }, h("span", { class: "swatch",
       style: swatchStyle(v.position) }), String(v.position)),
     ...(each ? params.map((p) => h("td", { class: "num" }, set(v, p)))
-      : [h("td", { "data-col": "sets" }, variantLabel(v.overrides, Object.keys(v.overrides)))]),
+      : [h("td", { "data-col": "sets" }, setsLabel(v))]),
     h("td", {}, badge(v.status)),
     h("td", { class: "num" }, `${v.iterations_done}/${v.max_iterations ?? "?"}`),
     h("td", { class: "num" }, cm(v.jump_height_m)),
@@ -99,13 +102,13 @@ async function overlays(parent, legend, scope, study, plots) {
   if (shared) {
     legend.append(...done.map((v) => h("span", {}, h("span", { class: "swatch",
       style: swatchStyle(v.position) }),
-      `${v.position}: ${variantLabel(v.overrides, Object.keys(v.overrides))}`)));
+      `${v.position}: ${setsLabel(v)}`)));
   }
   const trajs = await Promise.all(done.map((v) => api(`/jobs/${v.job_id}/trajectory?fps=100`,
     { signal: scope.signal }).catch(() => null)));
   for (const [id, title, unit, pick] of FIGURES) {
     const traces = done.map((v, i) => trajs[i] && pick(trajs[i]) ? { index: v.position,
-      label: `${v.position}: ${variantLabel(v.overrides, Object.keys(v.overrides))}`,
+      label: `${v.position}: ${setsLabel(v)}`,
       time: trajs[i].time, values: pick(trajs[i]) } : null).filter(Boolean);
     if (traces.length) plots.push(await overlayPlot(parent, { id, title, yLabel: unit, traces }));
   }
