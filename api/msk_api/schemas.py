@@ -132,6 +132,9 @@ class ComparisonRow(BaseModel):
 class ResultOut(BaseModel):
     summary: dict[str, Any]
     comparison: list[ComparisonRow]
+    no_liftoff: str | None = Field(
+        None, description="set when the result never left the ground within its time "
+                          "limit: why its height is no jump (results.no_liftoff_text)")
 
 
 class ExportItem(BaseModel):

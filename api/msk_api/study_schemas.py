@@ -34,6 +34,8 @@ class VariantOut(BaseModel):
         description="the jump as the integration step goes to zero (decision 0041)")
     onset_HAMS_s: float | None  # noqa: N815 (the metrics' key)
     onset_GAS_s: float | None  # noqa: N815
+    no_liftoff: bool = Field(False, description="its result never left the ground within "
+                                                "its time limit: its height is no jump")
 
 
 class StudyOut(BaseModel):

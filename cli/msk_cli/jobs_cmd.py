@@ -85,13 +85,19 @@ def cmd_jobs_show(args: argparse.Namespace) -> int:
 
 
 def show_job(out: dict[str, Any]) -> None:
-    """The job's fields, its result, then its iterations."""
+    """The job's fields, its result (and on stderr why it is no jump, if it never left
+    the ground), then its iterations."""
+    from msk_services.results import no_liftoff_text
+
     iterations = out["iterations"]
     result = out.get("result") or {}
     output.render({**{k: v for k, v in out.items() if k not in ("iterations", "result")},
                    "iterations": len(iterations)})
     if isinstance(result, dict) and result:
         output.render(result, title="result")
+        missing = no_liftoff_text(result)
+        if missing:
+            output.note(missing)
     if iterations:
         present = {k: h for k, h in ITERATION_COLUMNS.items() if any(k in r for r in iterations)}
         output.records_table(iterations, columns=present, title="iterations")

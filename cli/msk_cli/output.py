@@ -177,3 +177,16 @@ def emit(obj: Mapping[str, Any], as_json: bool) -> None:
         print(json.dumps(obj, indent=None, default=float))
     else:
         render(obj)
+
+
+NOTE_COLUMNS = 80
+"""A note on stderr wraps at this width, as tables do on a pipe."""
+
+
+def note(text: str) -> None:
+    """``msk: text`` on stderr, wrapped to :data:`NOTE_COLUMNS` with the lines after the
+    first indented: a caution about the result that a reader of the table should not miss."""
+    import textwrap
+
+    print(textwrap.fill(f"msk: {text}", width=NOTE_COLUMNS, subsequent_indent="     "),
+          file=sys.stderr)

@@ -32,7 +32,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from msk_model import objective
     from msk_model.io import read_excitations, write_trajectory_csv
     from msk_model.posture import equilibrium, standing_com_height
-    from msk_model.simulate import simulate, timed
+    from msk_model.simulate import SimStatus, simulate, timed
+    from msk_services.results import no_liftoff_text
 
     model = runtime.model(args)
     exc = read_excitations(Path(args.excitations), model)
@@ -43,6 +44,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         "status": res.status.value,
         "message": res.message,
         "liftoff_time_s": res.liftoff_time,
+        "t_final_s": res.t_final,
         "jump_height_m": objective.jump_height(res, standing_com_height(model)),
         "score_com_height_m": res.score_height(),
         "penalty_eq11": objective.ligament_penalty(res),
@@ -62,6 +64,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         write_trajectory_csv(outdir / "trajectory.csv", model, tr)
         (outdir / "result.json").write_text(json.dumps(out, indent=2))
     output.emit(out, args.json)
-    from msk_model.simulate import SimStatus
+    missing = no_liftoff_text(out)
+    if missing:
+        output.note(missing.replace("time_limit_s", "--t-end"))
 
     return 0 if res.status != SimStatus.DIVERGED else 3

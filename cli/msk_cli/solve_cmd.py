@@ -51,6 +51,7 @@ class _Stop:
 
 def cmd_solve(args: argparse.Namespace) -> int:
     """Exit status 130 when interrupted, 4 when the optimizer did not finish cleanly."""
+    from msk_services.results import no_liftoff_text
     from msk_services.solve import solve
     from msk_services.spec import load_spec
 
@@ -84,4 +85,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(json.dumps(summary, default=float))
     else:
         output.render(summary)
+    missing = no_liftoff_text(summary)
+    if missing:
+        output.note(missing)
     return 0 if solution.status in DONE else 4

@@ -64,16 +64,16 @@ def _bars(ax: Any, rows: list[dict[str, Any]], parameters: list[str], measure: s
     scale, unit, decimals = SHOWN[measure]
     ref = PAPER[measure]
     ys = list(range(len(rows)))
-    values = [r[measure] for r in rows]
+    values = [None if r.get("no_liftoff") else r[measure] for r in rows]
     marks = [ref["model"], ref["subjects_max"], ref["subjects_mean"]]
     finite = [scale * v for v in [*values, *marks] if v is not None]
     lo = 0.8 * min(finite)  # the scale starts here, not at zero: the bars start with it
     ax.barh(ys, [0.0 if v is None else scale * v - lo for v in values], left=lo,
             color="#2b6cb0")
-    for y, v in zip(ys, values, strict=True):
+    for y, v, r in zip(ys, values, rows, strict=True):
+        empty = " no lift-off" if r.get("no_liftoff") else " no result"
         ax.text(lo if v is None else scale * v, y,
-                " no result" if v is None else f" {scale * v:.{decimals}f}",
-                va="center", fontsize=8)
+                empty if v is None else f" {scale * v:.{decimals}f}", va="center", fontsize=8)
     ax.set_yticks(ys, [variant_label(r, parameters) for r in rows], fontsize=8)
     ax.set_ylim(len(rows) + 1.6, -0.6)  # first variant on top, room below for the legend
     if ref["subjects_min"] is not None and ref["subjects_max"] is not None:

@@ -83,9 +83,10 @@ def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | 
     write_comparison(out, comparison(view))
     for v in view["variants"]:
         t = v["liftoff_time_s"]
-        print(f"{v['position']:3d} {v['status']:16s} jump {_cm(v['jump_height_m'])} "
-              f"lift-off {'  -  ' if t is None else f'{t:.3f}'} s  "
-              f"{json.dumps(v['overrides'])}")
+        measures = ("no lift-off by its time limit   "
+                    if v["no_liftoff"] else f"jump {_cm(v['jump_height_m'])} "
+                    f"lift-off {'  -  ' if t is None else f'{t:.3f}'} s  ")
+        print(f"{v['position']:3d} {v['status']:16s} {measures}{json.dumps(v['overrides'])}")
     print(f"msk: study {view['status']}; {out / 'comparison.csv'}, "
           f"{out / 'comparison.png'}", file=sys.stderr)
     return 0 if view["status"] == "finished" else 4

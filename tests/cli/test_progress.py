@@ -124,7 +124,9 @@ def test_msk_solve_prints_a_line_per_iteration_without_a_terminal(
               timeout_s=300)
     assert run.returncode == 0, run.stderr
     lines = run.stderr.splitlines()
-    assert [ln.split(":")[0] for ln in lines] == ["tiny 1/2", "tiny 2/2"], run.stderr
+    assert [ln.split(":")[0] for ln in lines[:2]] == ["tiny 1/2", "tiny 2/2"], run.stderr
+    # this tiny problem is still on the ground at its 0.25 s limit, and is told so
+    assert lines[2].startswith("msk: No lift-off") and "time_limit_s" in " ".join(lines[2:])
     assert all(len(ln) <= MAX_COLUMNS for ln in lines)
     # without --json: a table, every number rounded
     assert "jump_height (m)" in run.stdout

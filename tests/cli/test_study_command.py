@@ -141,6 +141,25 @@ def test_a_bad_variant_is_one_line_naming_it(tmp_path: Path,
 
 
 @pytest.mark.slow
+def test_a_variant_that_never_left_the_ground_is_named_in_the_comparison(
+        tmp_path: Path) -> None:
+    """A time limit before lift-off, solved for real: the comparison flags the variant
+    and its figure says "no lift-off" where the variant's bar would be."""
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps({"name": "grounded", "base": {**TINY, "optimizer": {
+        "max_iterations": 1}}, "variants": [{}, {"time_limit_s": 0.1}]}))
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1",
+                 "--max-running", "2", "--quiet"]) == 0
+    with open(out / "comparison.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["no_liftoff"] for r in rows] == ["False", "True"]
+    grounded = json.loads((out / "01-time_limit_s=0.1" / "result.json").read_text())
+    assert grounded["sim_status"] == "t_end" and grounded["liftoff_time_s"] is None
+    assert (out / "comparison.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
 def test_a_study_from_the_command_line(tmp_path: Path,
                                        capsys: pytest.CaptureFixture[str]) -> None:
     path = tmp_path / "s.json"

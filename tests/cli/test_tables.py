@@ -71,6 +71,16 @@ def test_simulate_prints_each_result_rounded_with_its_unit(tmp_path: Path) -> No
     assert over_rounded("0.278200000000002 12.345") == ["0.278200000000002", "12.345"]
 
 
+def test_simulate_says_when_the_feet_never_left_the_ground() -> None:
+    burst = str(ROOT / "examples" / "extensor-burst.csv")
+    short = msk("simulate", "--excitations", burst, "--t-end", "0.05")
+    assert short.returncode == 0, short.stderr
+    assert rows(short.stdout)["liftoff_time (s)"] == "-"
+    assert short.stderr.startswith("msk: No lift-off") and "Raise --t-end." in short.stderr
+    jumped = msk("simulate", "--excitations", burst, "--t-end", "0.4")
+    assert jumped.returncode == 0 and "No lift-off" not in jumped.stderr
+
+
 def test_model_info_lists_every_name(tmp_path: Path) -> None:
     run = msk("model", "info")
     info = json.loads(msk("model", "info", "--json").stdout)

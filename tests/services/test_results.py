@@ -216,6 +216,39 @@ def test_no_liftoff_has_no_liftoff_time(model: JumpModel) -> None:
     assert liftoff_time(traj) == pytest.approx(traj.time[-1])
 
 
+@pytest.fixture
+def stubbed_plots(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every figure of the report written as a stub PNG, for speed."""
+    def stub(path: Path, *args: Any, **kwargs: Any) -> str:
+        path.write_bytes(b"png")
+        return path.name
+
+    for name in ("plot_sticks", "plot_excitations", "plot_grf", "plot_com",
+                 "plot_angles", "plot_history"):
+        monkeypatch.setattr(figures, name, stub)
+
+
+@pytest.mark.usefixtures("stubbed_plots")
+def test_a_run_that_never_left_the_ground_is_named_no_jump(
+        model: JumpModel, run: Any, tmp_path: Path) -> None:
+    """Its height is eq. 10 read at the time limit: the report, the CLI and the API say
+    so, and no measure of it is compared with the subjects' ranges."""
+    ex = burst(model)
+    traj = simulate(model, ex, equilibrium(model).state, t_end=0.05)
+    m = results.jump_metrics(model, traj, standing_com_height(model))
+    text = results.no_liftoff_text(m)
+    assert text is not None and "No lift-off" in text and "(0.050 s)" in text
+    assert "time_limit_s" in text
+    summary = {**m, "sim_status": m["status"], "status": "converged"}  # as a solve's
+    assert results.no_liftoff_text(summary) == text
+    assert {r["within"] for r in results.comparison_rows(m)} == {"–"}
+    jumped = run[4]
+    assert results.no_liftoff_text(jumped) is None
+    assert {"yes", "no"} & {r["within"] for r in results.comparison_rows(jumped)}
+    report = results.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
+    assert f"<b>{text.replace(chr(39), '&#x27;')}</b>" in report.read_text()
+
+
 def test_history_json_round_trips(run: Any) -> None:
     hist = json.loads((run[3] / "history.json").read_text())
     assert [h["iteration"] for h in hist] == list(range(5))
@@ -248,16 +281,9 @@ def test_report_images_exist_and_table_has_the_paper(run: Any) -> None:
     assert math.isfinite(run[4]["peak_vgrf_n"])
 
 
-def test_report_without_history(model: JumpModel, run: Any, tmp_path: Path,
-                                 monkeypatch: pytest.MonkeyPatch) -> None:
+@pytest.mark.usefixtures("stubbed_plots")
+def test_report_without_history(model: JumpModel, run: Any, tmp_path: Path) -> None:
     """An empty history leaves out the history plot; the plots are stubbed for speed."""
-    def stub(path: Path, *args: Any, **kwargs: Any) -> str:
-        path.write_bytes(b"png")
-        return path.name
-
-    for name in ("plot_sticks", "plot_excitations", "plot_grf", "plot_com",
-                 "plot_angles", "plot_history"):
-        monkeypatch.setattr(figures, name, stub)
     traj, ex, _, _, m = run
     path = results.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
     text = path.read_text()

@@ -51,7 +51,8 @@ def _view(overrides: list[dict[str, Any]]) -> dict[str, Any]:
     spec = study(variants=overrides)
     return {"id": "s", "name": "s", "status": "finished", "parameters": spec.parameters(),
             "variants": [{"position": i, "job_id": f"j{i}", "status": "converged",
-                          "overrides": o, **dict.fromkeys((*MEASURES, *RESULT_FIELDS), 0.3)}
+                          "overrides": o, "no_liftoff": False,
+                          **dict.fromkeys((*MEASURES, *RESULT_FIELDS), 0.3)}
                          for i, o in enumerate(overrides)]}
 
 
@@ -73,6 +74,18 @@ def test_only_a_parameter_set_to_two_values_is_swept() -> None:
     bounds = [{"muscle": "GAS", "to_s": t, "upper": 0.0} for t in (0.04, 0.06)]
     listed = comparison(_view([{"excitation_bounds": [b]} for b in bounds]))
     assert listed["swept"] == ["excitation_bounds"]  # values compared as JSON
+
+
+def test_a_variant_that_never_left_the_ground_is_no_point_on_a_curve() -> None:
+    """Its height is eq. 10 read at the time limit, not a jump: the row says so and the
+    series drawn against a parameter leave its measures out (its objective stays)."""
+    view = _view([{"time_limit_s": 0.1}, {"time_limit_s": 0.45}])
+    view["variants"][0]["no_liftoff"] = True
+    table = comparison(view)
+    assert [r["no_liftoff"] for r in table["rows"]] == [True, False]
+    series = table["series"]["time_limit_s"]
+    assert series["jump_height_m"] == [None, 0.3] and series["liftoff_time_s"] == [None, 0.3]
+    assert series["objective"] == [0.3, 0.3]
 
 
 def test_a_grid_is_the_cartesian_product_first_path_slowest() -> None:

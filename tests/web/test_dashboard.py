@@ -194,6 +194,30 @@ def test_results_plots_render(server: Server, page: Any) -> None:
     shot(page, "04-results", full_page=True)
 
 
+def test_a_result_that_never_left_the_ground_says_so(server: Server, page: Any) -> None:
+    """A time limit before lift-off: the API, the summary and a banner say the height is
+    eq. 10 read at the limit, not a jump, and nothing is held against the subjects."""
+    job_id = server.finished("grounded", time_limit_s=0.1, optimizer={"max_iterations": 1})
+    result = server.api("GET", f"/jobs/{job_id}/result")
+    assert result["summary"]["sim_status"] == "t_end"
+    assert result["no_liftoff"].startswith("No lift-off") and "(0.100 s)" in result["no_liftoff"]
+    assert {r["within"] for r in result["comparison"]} == {"–"}
+    page.goto(f"{server.url}/#/jobs/{job_id}/results")
+    banner = page.locator("#no-liftoff")
+    banner.wait_for()
+    assert banner.inner_text() == result["no_liftoff"]
+    liftoff = page.locator('[data-stat="liftoff"]').inner_text()
+    assert "none" in liftoff and "0.100 s limit" in liftoff
+    assert "time limit 0.1 s" in page.locator("#job-problem").inner_text()
+    shot(page, "04b-no-liftoff")
+    jumped = server.finished("form")
+    assert server.api("GET", f"/jobs/{jumped}/result")["no_liftoff"] is None
+    page.goto(f"{server.url}/#/jobs/{jumped}/results")
+    page.locator('[data-stat="liftoff"]').wait_for()
+    assert page.locator("#no-liftoff").count() == 0
+    assert "none" not in page.locator('[data-stat="liftoff"]').inner_text()
+
+
 def test_replay_renders_and_moves(server: Server, page: Any) -> None:
     job_id = server.finished("form")
     requests: list[str] = []

@@ -105,3 +105,26 @@ def test_a_one_at_a_time_study_shows_each_variant_beside_the_paper(server: Serve
     assert dashes == [None, None, [7, 4], [7, 4], [2, 3], None]
     assert rows.first.locator(".swatch").evaluate("e => e.style.borderTopStyle") == "solid"
     shot(page, "study-what-ifs", full_page=True)
+
+
+def test_a_variant_that_never_left_the_ground_is_named_not_placed(server: Server,
+                                                                  page: Any) -> None:
+    """A time limit before lift-off leaves a height that is no jump: the table and both
+    per-variant panels say "no lift-off" and place no dot for it."""
+    made = server.api("POST", "/studies", {"name": "web-grounded", "base": TINY,
+                                           "variants": [{}, {"time_limit_s": 0.1}]})
+    study = _wait(server, made["id"])
+    assert study["status"] == "finished", study
+    assert [v["no_liftoff"] for v in study["variants"]] == [False, True]
+    grounded = study["variants"][1]["job_id"]
+    page.goto(f"{server.url}/#/studies/{made['id']}")
+    row = page.locator(f'#variants-table tbody tr[data-job="{grounded}"]')
+    row.wait_for()
+    assert row.locator('[data-col="jump"]').inner_text() == "no lift-off"
+    for measure in ("jump_height_m", "liftoff_time_s"):
+        panel = page.locator(f'.variant-bars[data-measure="{measure}"]')
+        panel.wait_for()
+        assert panel.locator(".bar-dot").count() == 1
+        bar = panel.locator(f'.bar-row[data-job="{grounded}"]')
+        assert bar.locator(".bar-value").inner_text() == "no lift-off"
+        assert bar.locator(".bar-dot").count() == 0

@@ -13,7 +13,7 @@ from msk_api.schemas import ExportItem, ExportList, ResultOut
 from msk_model.io import finite_or_none
 from msk_services.jobs import Job, UnknownArtifactError
 from msk_services.replay import REPLAY_FPS, load_replay, replay_json
-from msk_services.results import EXPORTS, comparison_rows
+from msk_services.results import EXPORTS, comparison_rows, no_liftoff_text
 
 _MEDIA = {".mot": "text/plain", ".sto": "text/plain", ".csv": "text/csv"}
 
@@ -31,7 +31,8 @@ def finished(ctx: AppContext, job_id: str) -> Job:
 @router.get("/jobs/{job_id}/result", response_model=ResultOut, responses={404: {}, 409: {}})
 def result(ctx: Ctx, job_id: str) -> ResultOut:
     summary = finished(ctx, job_id).result or {}
-    return ResultOut(summary=finite_or_none(summary), comparison=comparison_rows(summary))
+    return ResultOut(summary=finite_or_none(summary), comparison=comparison_rows(summary),
+                     no_liftoff=no_liftoff_text(summary))
 
 
 @router.get("/jobs/{job_id}/trajectory", responses={404: {}, 409: {}})

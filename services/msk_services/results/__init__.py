@@ -18,7 +18,13 @@ from msk_services.results.exports import (
     write_sto,
 )
 from msk_services.results.files import jsonable, write_all, write_outputs
-from msk_services.results.metrics import ONSET_MIN_PEAK, ONSET_TIE_S, jump_metrics, onset_time
+from msk_services.results.metrics import (
+    ONSET_MIN_PEAK,
+    ONSET_TIE_S,
+    jump_metrics,
+    no_liftoff_text,
+    onset_time,
+)
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISTAL,
@@ -43,7 +49,8 @@ __all__ = [
     "PROXIMAL", "STEP_LEVELS", "TABLE_V_MODEL_CM", "TABLE_V_SUBJECTS_CM", "PaperValue",
     "SpringEvent", "comparison_rows", "countermovement_text", "export_texts", "grf_labels",
     "jsonable", "jump_metrics",
-    "keep_extremes", "onset_time", "read_storage", "renewed_contact_text", "spring_events",
+    "keep_extremes", "no_liftoff_text",
+    "onset_time", "read_storage", "renewed_contact_text", "spring_events",
     "step_check_html", "step_check_metrics", "write_all", "write_excitations_csv",
     "write_exports", "write_mot", "write_outputs", "write_report", "write_sto",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -76,6 +77,22 @@ COUNTERMOVEMENT_NOTE_M = 0.005
 (the report; the dashboard's "Countermovement" uses the same 5 mm): the paper's jump and its
 subjects' start from a static squat and only rise (our choice of threshold: ten times what
 the committed optimum sinks while it settles)."""
+
+
+def no_liftoff_text(metrics: Mapping[str, Any]) -> str | None:
+    """One plain sentence when the run reached its time limit with the feet still on the
+    ground (the simulation's status, ``sim_status`` in a solve's summary and ``status`` in
+    :func:`jump_metrics`, is ``t_end``): its jump height is eq. 10 read at the time limit, a
+    projection of the centre of mass's height and upward speed there, not a jump. None after
+    a lift-off (or a divergence, which says so itself)."""
+    status = metrics.get("sim_status", metrics.get("status"))
+    if status != SimStatus.T_END.value:
+        return None
+    t = metrics.get("t_final_s")
+    at = f" ({float(t):.3f} s)" if isinstance(t, int | float) else ""
+    return (f"No lift-off: the feet were still on the ground at the time limit{at}, so the "
+            "jump height is eq. 10 read there (the centre of mass's height plus the rise "
+            "its upward speed would give), not a jump. Raise time_limit_s.")
 
 
 def countermovement_depth(traj: Trajectory) -> float:

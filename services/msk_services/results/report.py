@@ -18,7 +18,7 @@ from msk_model.posture import standing_com_height
 from msk_model.simulate import SimResult, Trajectory
 from msk_services.results import figures
 from msk_services.results.contact import spring_events
-from msk_services.results.metrics import COUNTERMOVEMENT_NOTE_M, ONSET_TIE_S
+from msk_services.results.metrics import COUNTERMOVEMENT_NOTE_M, ONSET_TIE_S, no_liftoff_text
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISPLAY,
@@ -60,13 +60,16 @@ def _subjects(p: PaperValue, scale: float, dec: int) -> str:
 def comparison_rows(metrics: Mapping[str, Any]) -> list[dict[str, str]]:
     """Rows of the report's comparison table, one per :data:`PAPER` key, as display
     strings: metric, unit, this result, paper model, subjects, within (``yes``/``no``/``–``,
-    whether this result lies in the subjects' range), source."""
+    whether this result lies in the subjects' range; ``–`` throughout for a run that never
+    left the ground, which is no jump to compare), source."""
     rows = []
+    jumped = no_liftoff_text(metrics) is None
     for key, p in PAPER.items():
         scale, unit, dec = DISPLAY[key]
         v = metrics.get(key)
         within = "–"
-        if v is not None and p["subjects_min"] is not None and p["subjects_max"] is not None:
+        if (jumped and v is not None and p["subjects_min"] is not None
+                and p["subjects_max"] is not None):
             within = "yes" if p["subjects_min"] <= float(v) <= p["subjects_max"] else "no"
         rows.append({"metric": p["label"], "unit": unit, "result": _num(v, scale, dec),
                      "paper": _num(p["model"], scale, dec), "subjects": _subjects(p, scale, dec),
@@ -232,13 +235,16 @@ def constraints_text(rows: Sequence[Mapping[str, Any]] | None) -> str:
 
 
 def _summary(model: JumpModel, traj: Trajectory, standing: float, nnode: int,
-             countermovement_m: float | None) -> str:
+             metrics: Mapping[str, Any]) -> str:
     r = traj.result
-    return (f"status <b>{html.escape(str(r.status.value))}</b> ({html.escape(r.message)}), "
+    missing = no_liftoff_text(metrics)
+    caution = f"<b>{html.escape(missing)}</b> " if missing else ""
+    return (caution + f"status <b>{html.escape(str(r.status.value))}</b> "
+            f"({html.escape(r.message)}), "
             f"t_final {r.t_final:.4f} s, {traj.time.size} frames, mass {model.mass:.2f} kg, "
             f"standing COM height {standing:.4f} m, {nnode} control nodes, "
             f"ligament penalty integral {r.penalty_integral:.4g}. " + renewed_contact_text(r)
-            + " " + countermovement_text(countermovement_m))
+            + " " + countermovement_text(metrics.get("countermovement_m")))
 
 
 def _history(history: Sequence[Mapping[str, Any]], figs: Mapping[str, str]) -> str:
@@ -276,7 +282,7 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
         "<h1>Maximal vertical jump: solution report</h1>",
         "<p>Reproduction of Anderson &amp; Pandy (1999), <i>A Dynamic Optimization Solution "
         "for Vertical Jumping in Three Dimensions</i>. Time t = 0 is lift-off.</p>",
-        f"<p>{_summary(model, traj, standing, nt.size, metrics.get('countermovement_m'))}</p>",
+        f"<p>{_summary(model, traj, standing, nt.size, metrics)}</p>",
         constraints_text(metrics.get("constraints")),
         *_comparison_tables(metrics, t0),
         "<h2>Stick figures</h2>", _img(figs["sticks"], "stick figures"),

@@ -14,6 +14,7 @@ import math
 from typing import Any
 
 from msk_services.jobs import Job, JobProgress, JobStatus, UnknownJobError
+from msk_services.results.metrics import no_liftoff_text
 from msk_services.results.paper import PAPER
 from msk_services.sqlstore import SqlJobStore
 from msk_services.studies.store import WAITING, Study, StudyVariant
@@ -33,11 +34,13 @@ def _finite(value: Any) -> float | None:
 def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
                 progress: JobProgress | None) -> dict[str, Any]:
     """The contract's variant entry, plus ``position``, ``name``, ``message``,
-    ``iterations_done``, ``max_iterations`` and the finished job's result fields."""
+    ``iterations_done``, ``max_iterations``, the finished job's result fields and
+    ``no_liftoff`` (its result never left the ground: its height is no jump,
+    ``results.no_liftoff_text``)."""
     row: dict[str, Any] = {"position": v.position, "job_id": v.job_id,
                            "overrides": v.overrides, "status": DELETED, "name": None,
                            "message": "", "started_at": None, "finished_at": None,
-                           "iterations_done": 0, "max_iterations": None,
+                           "iterations_done": 0, "max_iterations": None, "no_liftoff": False,
                            **dict.fromkeys(MEASURES), **dict.fromkeys(RESULT_FIELDS)}
     if job is None:
         return row
@@ -50,6 +53,7 @@ def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
     if job.result is not None:
         for key in (*MEASURES, *RESULT_FIELDS):
             row[key] = _finite(job.result.get(key))
+        row["no_liftoff"] = no_liftoff_text(job.result) is not None
     elif progress:
         its = store.iterations(job.id, progress.last_iteration - 1)
         if its:
@@ -98,22 +102,25 @@ def study_view(store: SqlJobStore, study: Study) -> dict[str, Any]:
 
 def comparison(view: dict[str, Any]) -> dict[str, Any]:
     """The comparison of a study view: ``rows`` (one per variant: position, job_id,
-    status, each parameter's value, the measures and result fields), per parameter the
-    ``series`` of each measure against it (variants that set it, in variant order; None
-    where a variant has no value yet), and ``swept``: the parameters the variants set to
+    status, no_liftoff, each parameter's value, the measures and result fields), per
+    parameter the ``series`` of each measure against it (variants that set it, in variant
+    order; None where a variant has no value yet, and for the measures of one that never
+    left the ground), and ``swept``: the parameters the variants set to
     two values or more, the only ones a measure can be drawn against (a one-at-a-time
     study sets each of its parameters once), and ``references``: the paper's model and
     its subjects for each of ``MEASURES`` (``results.paper.PAPER``)."""
     params: list[str] = view["parameters"]
     keys = (*MEASURES, *RESULT_FIELDS)
     rows = [{"position": r["position"], "job_id": r["job_id"], "status": r["status"],
+             "no_liftoff": r["no_liftoff"],
              **{p: r["overrides"].get(p) for p in params}, **{k: r[k] for k in keys}}
             for r in view["variants"]]
     series = {}
     for p in params:
         having = [r for r in rows if r[p] is not None]
         series[p] = {"x": [r[p] for r in having], "job_id": [r["job_id"] for r in having],
-                     **{k: [r[k] for r in having] for k in keys}}
+                     **{k: [None if r["no_liftoff"] and k in MEASURES else r[k]
+                            for r in having] for k in keys}}
     swept = [p for p in params if len({json.dumps(x) for x in series[p]["x"]}) >= 2]
     return {"id": view["id"], "name": view["name"], "status": view["status"],
             "parameters": params, "swept": swept, "measures": list(keys), "rows": rows,

@@ -26,7 +26,8 @@ export function specLine(job) {
   const bounds = (s.excitation_bounds || []).map(boundText).join(", ");
   const cons = (s.constraints || []).map(constraintText).join(", ");
   return `${s.nodes} nodes × ${s.node_spacing_s} s, ${s.symmetric ? "symmetric" : "asymmetric"}, `
-    + `${job.n_unknowns} unknowns, τ rise ${m.tau_rise_s} s, τ fall ${m.tau_fall_s} s, `
+    + `${job.n_unknowns} unknowns, time limit ${s.time_limit_s} s, `
+    + `τ rise ${m.tau_rise_s} s, τ fall ${m.tau_fall_s} s, `
     + `budget ${o.max_iterations} iterations${scale ? `, strength ${scale}` : ""}`
     + `${bounds ? `, excitation bounds ${bounds}` : ""}${cons ? `, constraints ${cons}` : ""}`;
 }

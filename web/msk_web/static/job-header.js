@@ -57,7 +57,7 @@ function metaRows(job) {
     h("dt", {}, "Created"), h("dd", {}, when(job.created_at),
       job.started_at ? ` · started ${when(job.started_at)}` : "",
       job.finished_at ? ` · finished ${when(job.finished_at)}` : ""),
-    h("dt", {}, "Problem"), h("dd", {}, specLine(job)),
+    h("dt", {}, "Problem"), h("dd", { id: "job-problem" }, specLine(job)),
     job.message ? [h("dt", {}, "Message"), h("dd", {}, job.message)] : null,
     job.error ? [h("dt", {}, "Error"), h("dd", { class: "form-error" }, job.error)] : null,
   ].flat().filter(Boolean);

@@ -75,7 +75,7 @@ function comparePanel(state, jobsPage, runs) {
 function summaryStats(s) {
   return h("div", { class: "stats", id: "result-summary" },
     stat("Jump height", num(s.jump_height_m, 3), "m"),
-    stat("Lift-off time", num(s.liftoff_time_s, 3), "s"),
+    liftoffStat(s),
     stat("Peak vertical GRF", num(s.peak_vgrf_n, 0), "N"),
     stat("Lift-off velocity", num(s.liftoff_vcom_mps, 3), "m/s"),
     stat("Iterations", s.iterations ?? "–", ""),
@@ -84,6 +84,18 @@ function summaryStats(s) {
       s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }),
     dipStat(s.countermovement_m),
     stepStat(s));
+}
+
+// A run whose feet were still down at its time limit has no lift-off: its "jump" is eq. 10
+// read there (results/metrics.py no_liftoff_text; the result's no_liftoff says why).
+function liftoffStat(s) {
+  const none = s.liftoff_time_s === null && s.sim_status === "t_end";
+  return stat("Lift-off time", none ? "none" : num(s.liftoff_time_s, 3),
+    none ? `by the ${num(s.t_final_s, 3)} s limit` : "s", { "data-stat": "liftoff" });
+}
+
+function noLiftoffPanel(text) {
+  return text ? h("div", { class: "panel caution", id: "no-liftoff", role: "alert" }, text) : null;
 }
 
 // How far the COM sank below its start before the push: the paper's squat jump has no dip
@@ -159,7 +171,8 @@ export async function buildResults(state, pane) {
   loading.remove();
   const runs = [{ job: state.job, result: own.result, traj: own.traj }, ...others];
   const summary = own.result.summary || {};
-  pane.append(summaryStats(summary), ...[constraintsPanel(summary.constraints)].filter(Boolean),
+  pane.append(...[noLiftoffPanel(own.result.no_liftoff)].filter(Boolean), summaryStats(summary),
+    ...[constraintsPanel(summary.constraints)].filter(Boolean),
     comparePanel(state, own.jobsPage, runs),
     h("div", { class: "panel" }, h("h2", {}, "This result, the paper's model and the subjects"),
       comparisonTable(own.result.comparison || [],

@@ -23,7 +23,9 @@ export function variantLabel(row, parameters) {
 export function variantBars(table) {
   return BARS.map(([measure, title, scale, unit, dec]) => {
     const ref = table.references[measure];
-    const values = table.rows.map((r) => (Number.isFinite(r[measure]) ? scale * r[measure] : null));
+    // a variant that never left the ground has no jump to place (GET /jobs/{id}/result's no_liftoff)
+    const values = table.rows.map((r) => (Number.isFinite(r[measure]) && !r.no_liftoff
+      ? scale * r[measure] : null));
     const marks = [ref.model, ref.subjects_min, ref.subjects_max, ref.subjects_mean]
       .filter(Number.isFinite).map((x) => scale * x);
     const all = [...values.filter((v) => v !== null), ...marks];
@@ -48,7 +50,8 @@ export function variantBars(table) {
       h("span", { class: "bar-track" }, ...references(),
         values[i] === null ? null : h("span", { class: "bar-dot",
           style: { left: at(values[i]), background: variantColor(r.position) } })),
-      h("span", { class: "bar-value num" }, values[i] === null ? "–" : `${num(values[i], dec)} ${unit}`)));
+      h("span", { class: "bar-value num" }, r.no_liftoff ? "no lift-off"
+        : values[i] === null ? "–" : `${num(values[i], dec)} ${unit}`)));
     const legend = h("p", { class: "muted bar-legend" },
       `scale ${num(lo, dec)}–${num(lo + span, dec)} ${unit};`,
       h("span", { class: "bar-key model" }), `the paper's model (${num(scale * ref.model, dec)} ${unit})`,
