@@ -115,7 +115,12 @@ def test_submit_from_form_and_watch_it_live(server: Server, page: Any) -> None:
     page.locator("#f-nodes").fill(str(4))
     page.locator("#f-node_spacing_s").fill("0.08")
     page.locator("#f-optimizer-max_iterations").fill("2")
-    assert "108 unknowns" in page.locator("#derived").inner_text()
+    derived = page.locator("#derived")
+    assert derived.inner_text() == "108 unknowns, nodes from 0 to 0.24 s"
+    page.locator("#f-time_limit_s").fill("0.2")  # ends before a lift-off like the paper's
+    assert "a 0.2 s limit may end before lift-off" in derived.inner_text()
+    page.locator("#f-time_limit_s").fill("0.6")
+    assert derived.inner_text() == "108 unknowns, nodes from 0 to 0.24 s"
     page.locator("#submit-job").click()
     page.wait_for_url(re.compile(r"#/jobs/[0-9a-f]+"))
     job_id = page.url.split("#/jobs/")[1].split("/")[0].split("?")[0]

@@ -73,14 +73,22 @@ function buildForm(fs, view) {
   view.append(h("div", { class: "page-head" }, h("h1", {}, "New job")), d.form);
 }
 
-/** "108 unknowns, controls span 0.32 s" from the nodes, spacing and symmetry typed. */
+/** Below this time limit a jump like the paper's (lift-off at 0.26 s) may not have left the
+ * ground yet: the result would be no jump (results.no_liftoff_text). */
+const SHORT_LIMIT_S = 0.3;
+
+/** "108 unknowns, nodes from 0 to 0.24 s" from the nodes, spacing and symmetry typed, and a
+ * caution for a time limit that may end before lift-off. */
 function updateDerived(fs) {
   const n = Number(fs.inputs.get("nodes").input.value);
   const dt = Number(fs.inputs.get("node_spacing_s").input.value);
   const sym = fs.inputs.get("symmetric").input.checked;
+  const limit = Number(fs.inputs.get("time_limit_s").input.value);
   if (Number.isFinite(n) && n > 0) {
-    const span = Number.isFinite(dt) ? `, controls span ${(n * dt).toFixed(2)} s` : "";
-    fs.dom.derived.textContent = `${n * (sym ? 27 : 54)} unknowns${span}`;
+    const span = Number.isFinite(dt) ? `, nodes from 0 to ${((n - 1) * dt).toFixed(2)} s` : "";
+    const short = Number.isFinite(limit) && limit > 0 && limit < SHORT_LIMIT_S
+      ? `; a ${limit} s limit may end before lift-off (the paper's model: 0.26 s)` : "";
+    fs.dom.derived.textContent = `${n * (sym ? 27 : 54)} unknowns${span}${short}`;
   } else fs.dom.derived.textContent = "";
 }
 
