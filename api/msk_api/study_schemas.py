@@ -36,6 +36,9 @@ class VariantOut(BaseModel):
     onset_GAS_s: float | None  # noqa: N815
     no_liftoff: bool = Field(False, description="its result never left the ground within "
                                                 "its time limit: its height is no jump")
+    outside_subjects: list[str] = Field(
+        default_factory=list, description="the paper's measures (keys of the result's "
+        "comparison) that its result has outside the subjects' range")
 
 
 class StudyOut(BaseModel):

@@ -53,6 +53,7 @@ def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | 
     import dataclasses
 
     from msk_cli.study_cmd import make_pool, pool_evaluator, pool_settings
+    from msk_services.results.paper import SHORT
     from msk_services.sqlstore import SqlJobStore, sqlite_url
     from msk_services.studies.store import StudyStore
     from msk_services.studies.views import comparison, study_view
@@ -86,7 +87,9 @@ def run_study(spec_path: Path, out: Path, *, broker: str | None, workers: int | 
         measures = ("no lift-off by its time limit   "
                     if v["no_liftoff"] else f"jump {_cm(v['jump_height_m'])} "
                     f"lift-off {'  -  ' if t is None else f'{t:.3f}'} s  ")
-        print(f"{v['position']:3d} {v['status']:16s} {measures}{json.dumps(v['overrides'])}")
+        outside = ", ".join(SHORT[k] for k in v["outside_subjects"])
+        print(f"{v['position']:3d} {v['status']:16s} {measures}{json.dumps(v['overrides'])}"
+              + (f"  (outside the subjects: {outside})" if outside else ""))
     print(f"msk: study {view['status']}; {out / 'comparison.csv'}, "
           f"{out / 'comparison.png'}", file=sys.stderr)
     return 0 if view["status"] == "finished" else 4

@@ -249,6 +249,26 @@ def test_a_run_that_never_left_the_ground_is_named_no_jump(
     assert f"<b>{text.replace(chr(39), '&#x27;')}</b>" in report.read_text()
 
 
+def test_a_measure_outside_the_subjects_range_is_named() -> None:
+    """What a stronger what-if may buy its jump with: VAS x1.2 solved to convergence
+    (docs/results.md) pushed 283 N fore-aft and accelerated at 20.0 m/s^2, both past the
+    subjects' 270 N and 19 m/s^2."""
+    stronger = {"sim_status": "liftoff", "jump_height_m": 0.3712, "liftoff_time_s": 0.264,
+                "peak_vgrf_n": 2117.0, "peak_foreaft_n": 283.0, "liftoff_vcom_mps": 2.39,
+                "peak_acom_mps2": 20.0, "back_extension_deg": 18.0}
+    assert results.outside_subjects(stronger) == ["peak_vgrf_n", "peak_foreaft_n",
+                                                  "peak_acom_mps2"]
+    assert results.within_subjects(stronger, "liftoff_time_s") is None  # a mean, no range
+    assert results.within_subjects(stronger, "jump_height_m") is True
+    assert results.within_subjects({**stronger, "jump_height_m": None}, "jump_height_m") is None
+    grounded = {**stronger, "sim_status": "t_end", "liftoff_time_s": None}
+    assert results.outside_subjects(grounded) == []  # no jump to compare
+    assert set(results.SHORT) == set(results.PAPER)
+    rows = {r["metric"]: r["within"] for r in results.comparison_rows(stronger)}
+    assert rows[results.PAPER["peak_foreaft_n"]["label"]] == "no"
+    assert rows[results.PAPER["jump_height_m"]["label"]] == "yes"
+
+
 def test_history_json_round_trips(run: Any) -> None:
     hist = json.loads((run[3] / "history.json").read_text())
     assert [h["iteration"] for h in hist] == list(range(5))

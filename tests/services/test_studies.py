@@ -51,7 +51,7 @@ def _view(overrides: list[dict[str, Any]]) -> dict[str, Any]:
     spec = study(variants=overrides)
     return {"id": "s", "name": "s", "status": "finished", "parameters": spec.parameters(),
             "variants": [{"position": i, "job_id": f"j{i}", "status": "converged",
-                          "overrides": o, "no_liftoff": False,
+                          "overrides": o, "no_liftoff": False, "outside_subjects": [],
                           **dict.fromkeys((*MEASURES, *RESULT_FIELDS), 0.3)}
                          for i, o in enumerate(overrides)]}
 
@@ -83,6 +83,7 @@ def test_a_variant_that_never_left_the_ground_is_no_point_on_a_curve() -> None:
     view["variants"][0]["no_liftoff"] = True
     table = comparison(view)
     assert [r["no_liftoff"] for r in table["rows"]] == [True, False]
+    assert [r["outside_subjects"] for r in table["rows"]] == [[], []]
     series = table["series"]["time_limit_s"]
     assert series["jump_height_m"] == [None, 0.3] and series["liftoff_time_s"] == [None, 0.3]
     assert series["objective"] == [0.3, 0.3]

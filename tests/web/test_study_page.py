@@ -8,6 +8,7 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from msk_services.results import SHORT
 from tests.web.conftest import Server, has_colour, shot
 
 TINY: dict[str, Any] = {"name": "tiny", "nodes": 2, "node_spacing_s": 0.15,
@@ -94,6 +95,9 @@ def test_a_one_at_a_time_study_shows_each_variant_beside_the_paper(server: Serve
         for v in study["variants"]:
             value = panel.locator(f'.bar-row[data-job="{v["job_id"]}"] .bar-value')
             assert value.inner_text() == shown_as(v[measure])
+    for v in study["variants"]:  # what each result has outside the subjects' range
+        outside = rows.nth(v["position"]).locator('[data-col="outside"]').inner_text()
+        assert outside == (", ".join(SHORT[k] for k in v["outside_subjects"]) or "none")
     assert page.locator("#study-measures").evaluate("e => e.parentElement.hidden")
     page.locator('[data-plot="grf-vertical"] canvas').first.wait_for()
     assert page.locator("#study-legend .swatch").count() == 5

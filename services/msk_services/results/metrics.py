@@ -11,7 +11,7 @@ import numpy as np
 from msk_model import objective
 from msk_model.model import JumpModel
 from msk_model.simulate import SimStatus, Trajectory
-from msk_services.results.paper import DISTAL, ONSET_MUSCLES, PROXIMAL
+from msk_services.results.paper import DISTAL, ONSET_MUSCLES, PAPER, PROXIMAL
 
 ONSET_MIN_PEAK = 0.1
 """A muscle whose excitation never reaches this is never "on"."""
@@ -93,6 +93,24 @@ def no_liftoff_text(metrics: Mapping[str, Any]) -> str | None:
     return (f"No lift-off: the feet were still on the ground at the time limit{at}, so the "
             "jump height is eq. 10 read there (the centre of mass's height plus the rise "
             "its upward speed would give), not a jump. Raise time_limit_s.")
+
+
+def within_subjects(metrics: Mapping[str, Any], key: str) -> bool | None:
+    """Whether ``metrics[key]`` lies in the paper's subjects' range (:data:`PAPER`); None
+    where they give no range, the value is missing, or the run never left the ground (no
+    jump to compare: :func:`no_liftoff_text`)."""
+    p = PAPER[key]
+    value, lo, hi = metrics.get(key), p["subjects_min"], p["subjects_max"]
+    if value is None or lo is None or hi is None or no_liftoff_text(metrics) is not None:
+        return None
+    return bool(lo <= float(value) <= hi)
+
+
+def outside_subjects(metrics: Mapping[str, Any]) -> list[str]:
+    """The :data:`PAPER` keys whose value lies outside the subjects' range, in PAPER's
+    order: what a what-if gained its jump with that no subject showed (a stronger model
+    may jump higher by pushing harder than anyone measured)."""
+    return [k for k in PAPER if within_subjects(metrics, k) is False]
 
 
 def countermovement_depth(traj: Trajectory) -> float:

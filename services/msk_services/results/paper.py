@@ -66,6 +66,13 @@ PAPER: dict[str, PaperValue] = {
                   "from 10 to 30 deg prior to lift-off'"},
 }
 
+SHORT: dict[str, str] = {
+    "jump_height_m": "jump", "liftoff_time_s": "lift-off time", "peak_vgrf_n": "vertical force",
+    "peak_foreaft_n": "fore-aft force", "liftoff_vcom_mps": "lift-off velocity",
+    "peak_acom_mps2": "acceleration", "back_extension_deg": "back extension",
+}
+"""A few words for each :data:`PAPER` key, where a table has no room for its label."""
+
 # Table V: jump height (cm) of each subject, in the paper's row order, and of its model.
 TABLE_V_SUBJECTS_CM: dict[str, float] = {"1": 41.0, "5": 40.0, "2": 37.0, "3": 34.0,
                                          "4": 33.0}

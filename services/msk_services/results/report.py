@@ -18,7 +18,12 @@ from msk_model.posture import standing_com_height
 from msk_model.simulate import SimResult, Trajectory
 from msk_services.results import figures
 from msk_services.results.contact import spring_events
-from msk_services.results.metrics import COUNTERMOVEMENT_NOTE_M, ONSET_TIE_S, no_liftoff_text
+from msk_services.results.metrics import (
+    COUNTERMOVEMENT_NOTE_M,
+    ONSET_TIE_S,
+    no_liftoff_text,
+    within_subjects,
+)
 from msk_services.results.paper import (
     ANGLE_FIGURES,
     DISPLAY,
@@ -63,14 +68,10 @@ def comparison_rows(metrics: Mapping[str, Any]) -> list[dict[str, str]]:
     whether this result lies in the subjects' range; ``–`` throughout for a run that never
     left the ground, which is no jump to compare), source."""
     rows = []
-    jumped = no_liftoff_text(metrics) is None
     for key, p in PAPER.items():
         scale, unit, dec = DISPLAY[key]
         v = metrics.get(key)
-        within = "–"
-        if (jumped and v is not None and p["subjects_min"] is not None
-                and p["subjects_max"] is not None):
-            within = "yes" if p["subjects_min"] <= float(v) <= p["subjects_max"] else "no"
+        within = {True: "yes", False: "no", None: "–"}[within_subjects(metrics, key)]
         rows.append({"metric": p["label"], "unit": unit, "result": _num(v, scale, dec),
                      "paper": _num(p["model"], scale, dec), "subjects": _subjects(p, scale, dec),
                      "within": within, "source": p["source"]})

@@ -14,7 +14,7 @@ import math
 from typing import Any
 
 from msk_services.jobs import Job, JobProgress, JobStatus, UnknownJobError
-from msk_services.results.metrics import no_liftoff_text
+from msk_services.results.metrics import no_liftoff_text, outside_subjects
 from msk_services.results.paper import PAPER
 from msk_services.sqlstore import SqlJobStore
 from msk_services.studies.store import WAITING, Study, StudyVariant
@@ -34,13 +34,15 @@ def _finite(value: Any) -> float | None:
 def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
                 progress: JobProgress | None) -> dict[str, Any]:
     """The contract's variant entry, plus ``position``, ``name``, ``message``,
-    ``iterations_done``, ``max_iterations``, the finished job's result fields and
+    ``iterations_done``, ``max_iterations``, the finished job's result fields,
     ``no_liftoff`` (its result never left the ground: its height is no jump,
-    ``results.no_liftoff_text``)."""
+    ``results.no_liftoff_text``) and ``outside_subjects`` (the paper's measures its result
+    has outside the subjects' range, ``results.metrics.outside_subjects``)."""
     row: dict[str, Any] = {"position": v.position, "job_id": v.job_id,
                            "overrides": v.overrides, "status": DELETED, "name": None,
                            "message": "", "started_at": None, "finished_at": None,
                            "iterations_done": 0, "max_iterations": None, "no_liftoff": False,
+                           "outside_subjects": [],
                            **dict.fromkeys(MEASURES), **dict.fromkeys(RESULT_FIELDS)}
     if job is None:
         return row
@@ -54,6 +56,7 @@ def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
         for key in (*MEASURES, *RESULT_FIELDS):
             row[key] = _finite(job.result.get(key))
         row["no_liftoff"] = no_liftoff_text(job.result) is not None
+        row["outside_subjects"] = outside_subjects(job.result)
     elif progress:
         its = store.iterations(job.id, progress.last_iteration - 1)
         if its:
@@ -102,17 +105,17 @@ def study_view(store: SqlJobStore, study: Study) -> dict[str, Any]:
 
 def comparison(view: dict[str, Any]) -> dict[str, Any]:
     """The comparison of a study view: ``rows`` (one per variant: position, job_id,
-    status, no_liftoff, each parameter's value, the measures and result fields), per
-    parameter the ``series`` of each measure against it (variants that set it, in variant
-    order; None where a variant has no value yet, and for the measures of one that never
-    left the ground), and ``swept``: the parameters the variants set to
+    status, no_liftoff, outside_subjects, each parameter's value, the measures and result
+    fields), per parameter the ``series`` of each measure against it (variants that set
+    it, in variant order; None where a variant has no value yet, and for the measures of
+    one that never left the ground), and ``swept``: the parameters the variants set to
     two values or more, the only ones a measure can be drawn against (a one-at-a-time
     study sets each of its parameters once), and ``references``: the paper's model and
     its subjects for each of ``MEASURES`` (``results.paper.PAPER``)."""
     params: list[str] = view["parameters"]
     keys = (*MEASURES, *RESULT_FIELDS)
     rows = [{"position": r["position"], "job_id": r["job_id"], "status": r["status"],
-             "no_liftoff": r["no_liftoff"],
+             "no_liftoff": r["no_liftoff"], "outside_subjects": r["outside_subjects"],
              **{p: r["overrides"].get(p) for p in params}, **{k: r[k] for k in keys}}
             for r in view["variants"]]
     series = {}

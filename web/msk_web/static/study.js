@@ -47,6 +47,21 @@ const setsLabel = (v) => variantLabel(v.overrides, Object.keys(v.overrides));
 
 function cell(x, dec) { return x === null || x === undefined ? "–" : num(x, dec); }
 
+// A few words per measure of the paper (results/paper.py SHORT), for the variants whose
+// result has it outside the subjects' range (GET /studies/{id}: outside_subjects).
+const SHORT = { jump_height_m: "jump", liftoff_time_s: "lift-off time", peak_vgrf_n: "vertical force",
+  peak_foreaft_n: "fore-aft force", liftoff_vcom_mps: "lift-off velocity", peak_acom_mps2: "acceleration",
+  back_extension_deg: "back extension" };
+
+function outsideCell(v) {
+  const keys = v.outside_subjects || [];
+  const known = v.objective !== null && v.objective !== undefined && !v.no_liftoff;  // a result
+  return h("td", { "data-col": "outside", class: keys.length ? "warn" : "muted",
+    title: "the paper's measures this result has outside its subjects' range (the job's "
+      + "Results tab compares each)" },
+  keys.length ? keys.map((k) => SHORT[k] || k).join(", ") : known ? "none" : "–");
+}
+
 // up to this many parameters get a column each; more (a one-at-a-time study) share one
 const PARAMETER_COLUMNS = 3;
 
@@ -54,7 +69,7 @@ function variantsTable(study) {
   const each = study.parameters.length <= PARAMETER_COLUMNS;
   const params = each ? study.parameters : [];
   const head = ["#", ...(each ? params : ["sets"]), "status", "iterations", "jump (cm)",
-    "step limit (cm)", "lift-off (s)", "job"];
+    "step limit (cm)", "lift-off (s)", "outside the subjects", "job"];
   const set = (v, p) => (p in v.overrides ? JSON.stringify(v.overrides[p]) : "–");
   const cm = (x) => (x === null || x === undefined ? "–" : num(100 * x, 1));
   const body = study.variants.map((v) => h("tr", { "data-job": v.job_id },
@@ -69,7 +84,7 @@ function variantsTable(study) {
       : h("td", { class: "num", "data-col": "jump" }, cm(v.jump_height_m)),
     h("td", { class: "num", "data-col": "step-limit",
       title: "the jump as the step goes to zero (decision 0041)" }, cm(v.jump_height_step_limit_m)),
-    h("td", { class: "num" }, cell(v.liftoff_time_s, 3)),
+    h("td", { class: "num" }, cell(v.liftoff_time_s, 3)), outsideCell(v),
     h("td", {}, h("a", { href: `#/jobs/${v.job_id}` }, v.job_id))));
   return h("table", { class: "table", id: "variants-table" },
     h("thead", {}, h("tr", {}, ...head.map((c) => h("th", {}, c)))), h("tbody", {}, body));
