@@ -8,6 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from msk_services.iteration import Iteration as IterationRecord
 from msk_services.jobs import Job, JobProgress, JobStatus
+from msk_services.results import no_liftoff_text
 from msk_services.spec import ProblemSpec
 
 
@@ -27,6 +28,8 @@ class JobSummary(BaseModel):
     max_iterations: int = Field(description="the job's iteration budget (0: invalid)")
     n_unknowns: int
     best_jump_height_m: float | None = Field(description="best of the recorded iterations")
+    no_liftoff: bool = Field(False, description="its result never left the ground within "
+                                                "its time limit: its height is no jump")
     last_objective: float | None
     seconds_per_iteration: float | None
     eta_s: float | None = Field(description="running jobs: upper bound from the budget")
@@ -48,6 +51,7 @@ class JobSummary(BaseModel):
                    iterations_done=done, max_iterations=budget,
                    n_unknowns=spec.n_unknowns if spec is not None else 0,
                    best_jump_height_m=progress.best_jump_height_m if progress else None,
+                   no_liftoff=job.result is not None and no_liftoff_text(job.result) is not None,
                    last_objective=progress.last_objective if progress else None,
                    seconds_per_iteration=per_it,
                    eta_s=eta)

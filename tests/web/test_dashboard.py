@@ -215,7 +215,14 @@ def test_a_result_that_never_left_the_ground_says_so(server: Server, page: Any) 
     assert "none" in liftoff and "0.100 s limit" in liftoff
     assert "time limit 0.1 s" in page.locator("#job-problem").inner_text()
     shot(page, "04b-no-liftoff")
+    listed = {j["id"]: j for j in server.api("GET", "/jobs?limit=100")["items"]}
+    assert listed[job_id]["no_liftoff"] is True
+    page.goto(f"{server.url}/#/jobs")
+    best = page.locator(f'tr[data-job="{job_id}"] [data-col="best"]')
+    best.wait_for()
+    assert best.inner_text() == "no lift-off"
     jumped = server.finished("form")
+    assert listed.get(jumped, {"no_liftoff": False})["no_liftoff"] is False
     assert server.api("GET", f"/jobs/{jumped}/result")["no_liftoff"] is None
     page.goto(f"{server.url}/#/jobs/{jumped}/results")
     page.locator('[data-stat="liftoff"]').wait_for()

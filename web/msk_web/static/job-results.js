@@ -50,7 +50,7 @@ function picker(state, jobsPage) {
   const select = h("select", { id: "compare-select", "aria-label": "add a job to compare" },
     h("option", { value: "" }, state.vs.length ? "— add a job —" : "— none —"),
     candidates.map((j) => h("option", { value: j.id },
-      `${displayName(j.name)} · ${num(j.best_jump_height_m, 3)} m · ${j.id}`)));
+      `${displayName(j.name)} · ${j.no_liftoff ? "no lift-off" : `${num(j.best_jump_height_m, 3)} m`} · ${j.id}`)));
   select.addEventListener("change", () => { if (select.value) goVs(state, [...state.vs, select.value]); });
   return select;
 }

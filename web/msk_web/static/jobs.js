@@ -62,7 +62,7 @@ function row(j) {
     h("td", {}, badge(j.status, j.cancel_requested && !isTerminal(j) ? "cancelling" : null)),
     h("td", { class: "nowrap num-left" }, j.status === "invalid" ? "–" : [
       progressBar(j.iterations_done, j.max_iterations), `${j.iterations_done} / ${j.max_iterations}`]),
-    h("td", { class: "num" }, j.best_jump_height_m === null ? "–" : `${num(j.best_jump_height_m, 3)} m`),
+    h("td", { class: "num", "data-col": "best" }, bestJump(j)),
     h("td", { class: "num hide-sm" }, j.last_objective === null ? "–" : num(j.last_objective, 4)),
     h("td", { class: "num hide-sm" }, duration(j.seconds_per_iteration)),
     h("td", { class: "num hide-sm" }, isTerminal(j) ? "–" : duration(j.eta_s)),
@@ -70,3 +70,11 @@ function row(j) {
 }
 
 const isTerminal = (j) => TERMINAL.has(j.status);
+
+/** The best iteration's jump; "no lift-off" for a result still on the ground at its time
+ * limit, whose height is eq. 10 read there, no jump (JobSummary.no_liftoff). */
+function bestJump(j) {
+  if (j.no_liftoff) return h("span", { class: "warn", title: "the feet were still on the ground "
+    + "at the time limit: the height is eq. 10 read there, not a jump" }, "no lift-off");
+  return j.best_jump_height_m === null ? "–" : `${num(j.best_jump_height_m, 3)} m`;
+}
