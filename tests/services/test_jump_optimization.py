@@ -103,6 +103,9 @@ WHAT_IFS: dict[str, dict[str, object]] = {
     "slow activation rise": {"tau_rise_s": 0.05},
     "free toes": {"mtp_stiffness_nm_per_rad": 0.0, "mtp_damping_nms_per_rad": 0.0},
     "slippery ground": {"ground": {"mu": 0.3}},
+    # half as strong: the start is still on the ground at the time limit (no lift-off)
+    "weak extensors": {"strength_scale": dict.fromkeys(
+        ("SOL", "GAS", "VAS", "HAMS", "GMAXL", "GMAXM", "ADM", "ERCSPN"), 0.5)},
 }
 
 

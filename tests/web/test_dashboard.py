@@ -213,6 +213,7 @@ def test_a_result_that_never_left_the_ground_says_so(server: Server, page: Any) 
     assert banner.inner_text() == result["no_liftoff"]
     liftoff = page.locator('[data-stat="liftoff"]').inner_text()
     assert "none" in liftoff and "0.100 s limit" in liftoff
+    assert "com velocity at the limit" in page.locator('[data-stat="vcom"]').inner_text().lower()
     assert "time limit 0.1 s" in page.locator("#job-problem").inner_text()
     shot(page, "04b-no-liftoff")
     listed = {j["id"]: j for j in server.api("GET", "/jobs?limit=100")["items"]}

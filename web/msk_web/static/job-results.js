@@ -77,7 +77,8 @@ function summaryStats(s) {
     stat("Jump height", num(s.jump_height_m, 3), "m"),
     liftoffStat(s),
     stat("Peak vertical GRF", num(s.peak_vgrf_n, 0), "N"),
-    stat("Lift-off velocity", num(s.liftoff_vcom_mps, 3), "m/s"),
+    stat(grounded(s) ? "COM velocity at the limit" : "Lift-off velocity", num(s.liftoff_vcom_mps, 3),
+      "m/s", { "data-stat": "vcom" }),
     stat("Iterations", s.iterations ?? "–", ""),
     stat("Objective", sig(s.objective, 5), "m"),
     stat("Renewed contact", s.relanded ? `${num(s.reland_time_s, 3)} s` : "none",
@@ -88,8 +89,10 @@ function summaryStats(s) {
 
 // A run whose feet were still down at its time limit has no lift-off: its "jump" is eq. 10
 // read there (results/metrics.py no_liftoff_text; the result's no_liftoff says why).
+const grounded = (s) => s.liftoff_time_s === null && s.sim_status === "t_end";
+
 function liftoffStat(s) {
-  const none = s.liftoff_time_s === null && s.sim_status === "t_end";
+  const none = grounded(s);
   return stat("Lift-off time", none ? "none" : num(s.liftoff_time_s, 3),
     none ? `by the ${num(s.t_final_s, 3)} s limit` : "s", { "data-stat": "liftoff" });
 }
