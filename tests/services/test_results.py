@@ -247,6 +247,9 @@ def test_a_run_that_never_left_the_ground_is_named_no_jump(
     assert {"yes", "no"} & {r["within"] for r in results.comparison_rows(jumped)}
     report = results.write_report(tmp_path, model, traj, ex.times, ex.values, [], m)
     assert f"<b>{text.replace(chr(39), '&#x27;')}</b>" in report.read_text()
+    assert "Time t = 0 is the time limit" in report.read_text()  # not lift-off
+    assert figures.time_label(traj) == "time from the time limit (s): no lift-off"
+    assert figures.time_label(run[0]) == "time from lift-off (s)"
 
 
 def test_a_measure_outside_the_subjects_range_is_named() -> None:

@@ -214,6 +214,8 @@ def test_a_result_that_never_left_the_ground_says_so(server: Server, page: Any) 
     liftoff = page.locator('[data-stat="liftoff"]').inner_text()
     assert "none" in liftoff and "0.100 s limit" in liftoff
     assert "com velocity at the limit" in page.locator('[data-stat="vcom"]').inner_text().lower()
+    page.locator("#fig9 .plot").first.wait_for()
+    assert "lift-off" not in " ".join(page.locator(".legend-row").all_inner_texts())
     assert "time limit 0.1 s" in page.locator("#job-problem").inner_text()
     shot(page, "04b-no-liftoff")
     listed = {j["id"]: j for j in server.api("GET", "/jobs?limit=100")["items"]}
@@ -229,6 +231,8 @@ def test_a_result_that_never_left_the_ground_says_so(server: Server, page: Any) 
     page.locator('[data-stat="liftoff"]').wait_for()
     assert page.locator("#no-liftoff").count() == 0
     assert "none" not in page.locator('[data-stat="liftoff"]').inner_text()
+    page.locator("#fig9 .plot").first.wait_for()
+    assert "lift-off" in " ".join(page.locator(".legend-row").all_inner_texts())
 
 
 def test_replay_renders_and_moves(server: Server, page: Any) -> None:

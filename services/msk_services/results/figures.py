@@ -3,9 +3,10 @@
 Each ``*_figure`` draws on its own Agg canvas (no pyplot state, safe in worker threads)
 and returns the matplotlib ``Figure``; each ``plot_*`` saves one as a PNG at ``path`` and
 returns its file name; :func:`paper_figures` gives them all by key. Time axes run from
-``t0`` (lift-off). Every line is thinned by ``decimate.keep_extremes`` to at most about
-:data:`BUCKETS` buckets, so it keeps each bucket's minimum and maximum (its peaks).
-matplotlib is imported only when a figure is made.
+``t0`` (lift-off; the time limit for a run that never left the ground, :func:`time_label`).
+Every line is thinned by ``decimate.keep_extremes`` to at most about :data:`BUCKETS`
+buckets, so it keeps each bucket's minimum and maximum (its peaks). matplotlib is imported
+only when a figure is made.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 from msk_model.kinematics import stick_points
 from msk_model.model import JumpModel
-from msk_model.simulate import G, Trajectory
+from msk_model.simulate import G, SimStatus, Trajectory
 from msk_services.results.contact import SpringEvent, spring_events
 from msk_services.results.decimate import keep_extremes
 from msk_services.results.paper import ANGLE_FIGURES, PAPER
@@ -44,6 +45,14 @@ def _new_figure(w: float, h: float, **adjust: float) -> Figure:
     margins.update(adjust)
     fig.subplots_adjust(**margins)
     return fig
+
+
+def time_label(traj: Trajectory) -> str:
+    """The time axes' label: from lift-off, or from the time limit for a run that never
+    left the ground (``t0`` is then its last frame, ``objective.liftoff_time``)."""
+    if traj.result.status == SimStatus.LIFTOFF:
+        return "time from lift-off (s)"
+    return "time from the time limit (s): no lift-off"
 
 
 def _mark_liftoff(ax: Axes) -> None:
@@ -95,7 +104,7 @@ def excitations_figure(model: JumpModel, traj: Trajectory, t0: float,
     axes[0, 0].set_ylim(-0.02, 1.02)
     axes[0, 0].set_xlim(float(t[0]), float(t[-1]) + 1e-9)
     fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="upper right", ncol=3, fontsize=8)
-    fig.supxlabel("time from lift-off (s)", fontsize=9)
+    fig.supxlabel(time_label(traj), fontsize=9)
     fig.suptitle("Figure 9: excitations of the right-side muscles (left side identical)",
                  x=0.3)
     return fig
@@ -139,7 +148,7 @@ def grf_figure(traj: Trajectory, t0: float,
         axes[1].legend(fontsize=8, loc="lower left")
     axes[0].legend(fontsize=8)
     axes[1].axhline(0.0, color="0.5", lw=0.6)
-    axes[1].set_xlabel("time from lift-off (s)")
+    axes[1].set_xlabel(time_label(traj))
     fig.suptitle("Figure 10: ground-reaction force on the feet (x anterior positive)")
     return fig
 
@@ -173,7 +182,7 @@ def com_figure(traj: Trajectory, t0: float, standing: float) -> Figure:
                               "height above standing (m)"), strict=True):
         ax.set_ylabel(lab)
         _mark_liftoff(ax)
-    axes[2].set_xlabel("time from lift-off (s)")
+    axes[2].set_xlabel(time_label(traj))
     fig.suptitle("Figure 11: vertical motion of the whole-body centre of mass")
     return fig
 
@@ -206,7 +215,7 @@ def angles_figure(model: JumpModel, traj: Trajectory, t0: float, title: str,
             mid = round(float(np.mean(y)), 1)
             ax.set_ylim(mid - 1.0, mid + 1.0)
         _mark_liftoff(ax)
-    axes[-1].set_xlabel("time from lift-off (s)")
+    axes[-1].set_xlabel(time_label(traj))
     fig.suptitle(title)
     return fig
 

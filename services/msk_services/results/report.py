@@ -15,7 +15,7 @@ import numpy as np
 from msk_model.model import JumpModel
 from msk_model.objective import liftoff_time
 from msk_model.posture import standing_com_height
-from msk_model.simulate import SimResult, Trajectory
+from msk_model.simulate import SimResult, SimStatus, Trajectory
 from msk_services.results import figures
 from msk_services.results.contact import spring_events
 from msk_services.results.metrics import (
@@ -277,12 +277,14 @@ def write_report(outdir: Path, model: JumpModel, traj: Trajectory, node_times: n
     nt = np.asarray(node_times, dtype=np.float64).reshape(-1)
     nv = np.asarray(node_values, dtype=np.float64).reshape(nt.size, -1)
     figs = _figures(out, model, traj, t0, standing, nt, nv, history)
+    zero = ("lift-off" if traj.result.status == SimStatus.LIFTOFF
+            else "the time limit: the run never left the ground")
     body = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
         "<title>Vertical jump: solution report</title>", f"<style>{_CSS}</style></head><body>",
         "<h1>Maximal vertical jump: solution report</h1>",
         "<p>Reproduction of Anderson &amp; Pandy (1999), <i>A Dynamic Optimization Solution "
-        "for Vertical Jumping in Three Dimensions</i>. Time t = 0 is lift-off.</p>",
+        f"for Vertical Jumping in Three Dimensions</i>. Time t = 0 is {zero}.</p>",
         f"<p>{_summary(model, traj, standing, nt.size, metrics)}</p>",
         constraints_text(metrics.get("constraints")),
         *_comparison_tables(metrics, t0),

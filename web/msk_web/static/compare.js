@@ -18,7 +18,7 @@
 // Element ids (#compare-legend, #measures-table, #fig9 ...) are unique per document:
 // render one comparison per page.
 
-import { finite } from "./job-format.js";
+import { anyLiftoff, finite } from "./job-format.js";
 import { angleFigures, figures10and11, figure9 } from "./figures.js";
 import { runColor } from "./plots.js";
 import { displayName, h, num, sig } from "./util.js";
@@ -39,12 +39,13 @@ function swatch(k) {
   return h("span", { class: k ? "swatch dash" : "swatch", style: { borderColor: runColor(k) } });
 }
 
-/** One legend item per run (colour, line style, name, id) and the lift-off line. */
+/** One legend item per run (colour, line style, name, id) and the lift-off line, if any run has one. */
 export function comparisonLegend(runs) {
   return h("div", { class: "legend-row", id: "compare-legend" },
     runs.map((r, k) => h("span", { "data-run": r.job.id }, swatch(k),
       `${k ? "" : "this job: "}${displayName(r.job.name)} (${r.job.id})`)),
-    h("span", {}, h("span", { class: "swatch dash", style: { borderColor: "#7a8594" } }), "lift-off"));
+    anyLiftoff(runs)
+      ? h("span", {}, h("span", { class: "swatch dash", style: { borderColor: "#7a8594" } }), "lift-off") : null);
 }
 
 function jumpDelta(run, ref) {

@@ -2,7 +2,7 @@
 // and dark, every other dashed in its own colour): Figure 9 (excitations), 10 (ground
 // force), 11 (centre of mass), 12-15 (joint angles).
 
-import { finite, nearlyFlat } from "./job-format.js";
+import { anyLiftoff, finite, liftoffOf, nearlyFlat } from "./job-format.js";
 import { COLORS, joinSeries, linePlot, roundSplits, runColor, tint } from "./plots.js";
 import { displayName, h, num } from "./util.js";
 
@@ -16,7 +16,7 @@ export function runStyle(k) {
 
 /** The lift-off line of every run: the reference grey and labelled, the others in colour. */
 function liftoffMarkers(runs) {
-  return runs.map((r, k) => ({ t: finite(r.traj.liftoff_time_s), color: k ? runColor(k) : LIFTOFF,
+  return runs.map((r, k) => ({ t: liftoffOf(r.traj), color: k ? runColor(k) : LIFTOFF,
     label: k ? "" : "lift-off" }));
 }
 
@@ -49,7 +49,7 @@ function fig9Legend(runs) {
   return h("div", { class: "legend-row" },
     runs.map((r, k) => [item(runColor(k), k > 0, `${k ? name(r) : "excitation"}${k ? " excitation" : ""}`),
       item(k ? tint(runColor(k), 0.45) : COLORS.act, false, `${k ? `${name(r)} ` : ""}activation`)]),
-    item("#7a8594", true, "lift-off"),
+    anyLiftoff(runs) ? item("#7a8594", true, "lift-off") : null,
     h("span", {}, "time in s; excitation and activation 0–1"));
 }
 

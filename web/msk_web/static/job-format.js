@@ -5,6 +5,13 @@ import { h, sig } from "./util.js";
 /** `v` if it is a finite number, else null. */
 export const finite = (v) => (typeof v === "number" && Number.isFinite(v) ? v : null);
 
+/** A trajectory's lift-off time (GET /jobs/{id}/trajectory), null for one that never left the
+ * ground (its liftoff_time_s is then its last frame, the time axis's zero in the report). */
+export const liftoffOf = (traj) => (!traj || traj.lifted_off === false ? null : finite(traj.liftoff_time_s));
+
+/** Whether any run ({traj}) left the ground: only then do legends name a lift-off line. */
+export const anyLiftoff = (runs) => runs.some((r) => liftoffOf(r.traj) !== null);
+
 /** The mean rounded to 0.1 if `arr` spans less than 0.05 (a flat line), else null. */
 export function nearlyFlat(arr) {
   let lo = Infinity, hi = -Infinity, sum = 0, n = 0;

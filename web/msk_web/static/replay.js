@@ -7,6 +7,7 @@ import { OrbitControls, PerspectiveCamera, Scene, WebGLRenderer } from "./vendor
 import { VIEWS, frameView, jumpExtent } from "./replay-camera.js";
 import { frameAt, pose } from "./replay-pose.js";
 import { buildScene } from "./replay-scene.js";
+import { liftoffOf } from "./job-format.js";
 import { h } from "./util.js";
 
 const SPEEDS = [1, 0.5, 0.25, 0.1, 0.05];
@@ -116,7 +117,7 @@ function probe(st) {
 function createState(traj) {
   const time = traj.time;
   return { traj, time, nframe: time.length, t0: time[0], t1: time[time.length - 1],
-    lo: traj.liftoff_time_s, current: time[0], view: "iso", extent: jumpExtent(traj),
+    lo: liftoffOf(traj), current: time[0], view: "iso", extent: jumpExtent(traj),
     loop: { active: true, playing: false, last: 0, raf: 0, dirty: true } };
 }
 
