@@ -8,7 +8,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from msk_services.iteration import Iteration as IterationRecord
 from msk_services.jobs import Job, JobProgress, JobStatus
-from msk_services.results import no_liftoff_text
+from msk_services.results import never_left_ground
 from msk_services.spec import ProblemSpec
 
 
@@ -51,7 +51,7 @@ class JobSummary(BaseModel):
                    iterations_done=done, max_iterations=budget,
                    n_unknowns=spec.n_unknowns if spec is not None else 0,
                    best_jump_height_m=progress.best_jump_height_m if progress else None,
-                   no_liftoff=job.result is not None and no_liftoff_text(job.result) is not None,
+                   no_liftoff=job.result is not None and never_left_ground(job.result),
                    last_objective=progress.last_objective if progress else None,
                    seconds_per_iteration=per_it,
                    eta_s=eta)

@@ -64,8 +64,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         write_trajectory_csv(outdir / "trajectory.csv", model, tr)
         (outdir / "result.json").write_text(json.dumps(out, indent=2))
     output.emit(out, args.json)
-    missing = no_liftoff_text(out)
+    missing = no_liftoff_text(out, limit="--t-end")
     if missing:
-        output.note(missing.replace("time_limit_s", "--t-end"))
+        output.note(missing)
 
     return 0 if res.status != SimStatus.DIVERGED else 3

@@ -79,29 +79,34 @@ subjects' start from a static squat and only rise (our choice of threshold: ten 
 the committed optimum sinks while it settles)."""
 
 
-def no_liftoff_text(metrics: Mapping[str, Any]) -> str | None:
-    """One plain sentence when the run reached its time limit with the feet still on the
-    ground (the simulation's status, ``sim_status`` in a solve's summary and ``status`` in
-    :func:`jump_metrics`, is ``t_end``): its jump height is eq. 10 read at the time limit, a
-    projection of the centre of mass's height and upward speed there, not a jump. None after
-    a lift-off (or a divergence, which says so itself)."""
-    status = metrics.get("sim_status", metrics.get("status"))
-    if status != SimStatus.T_END.value:
+def never_left_ground(metrics: Mapping[str, Any]) -> bool:
+    """Whether the run reached its time limit with the feet still on the ground: the
+    simulation's status (``sim_status`` in a solve's summary, ``status`` in
+    :func:`jump_metrics`) is ``t_end``. Its jump height is then eq. 10 read at the time
+    limit, a projection of the centre of mass's height and upward speed there, not a jump.
+    False after a lift-off (or a divergence, which says so itself)."""
+    return bool(metrics.get("sim_status", metrics.get("status")) == SimStatus.T_END.value)
+
+
+def no_liftoff_text(metrics: Mapping[str, Any], limit: str = "time_limit_s") -> str | None:
+    """One plain sentence for a run that :func:`never_left_ground`, naming ``limit`` (the
+    setting to raise); None for any other run."""
+    if not never_left_ground(metrics):
         return None
     t = metrics.get("t_final_s")
     at = f" ({float(t):.3f} s)" if isinstance(t, int | float) else ""
     return (f"No lift-off: the feet were still on the ground at the time limit{at}, so the "
             "jump height is eq. 10 read there (the centre of mass's height plus the rise "
-            "its upward speed would give), not a jump. Raise time_limit_s.")
+            f"its upward speed would give), not a jump. Raise {limit}.")
 
 
 def within_subjects(metrics: Mapping[str, Any], key: str) -> bool | None:
     """Whether ``metrics[key]`` lies in the paper's subjects' range (:data:`PAPER`); None
     where they give no range, the value is missing, or the run never left the ground (no
-    jump to compare: :func:`no_liftoff_text`)."""
+    jump to compare: :func:`never_left_ground`)."""
     p = PAPER[key]
     value, lo, hi = metrics.get(key), p["subjects_min"], p["subjects_max"]
-    if value is None or lo is None or hi is None or no_liftoff_text(metrics) is not None:
+    if value is None or lo is None or hi is None or never_left_ground(metrics):
         return None
     return bool(lo <= float(value) <= hi)
 

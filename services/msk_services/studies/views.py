@@ -14,7 +14,7 @@ import math
 from typing import Any
 
 from msk_services.jobs import Job, JobProgress, JobStatus, UnknownJobError
-from msk_services.results.metrics import no_liftoff_text, outside_subjects
+from msk_services.results.metrics import never_left_ground, outside_subjects
 from msk_services.results.paper import PAPER
 from msk_services.sqlstore import SqlJobStore
 from msk_services.studies.store import WAITING, Study, StudyVariant
@@ -36,7 +36,7 @@ def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
     """The contract's variant entry, plus ``position``, ``name``, ``message``,
     ``iterations_done``, ``max_iterations``, the finished job's result fields,
     ``no_liftoff`` (its result never left the ground: its height is no jump,
-    ``results.no_liftoff_text``) and ``outside_subjects`` (the paper's measures its result
+    ``results.metrics.never_left_ground``) and ``outside_subjects`` (the paper's measures its result
     has outside the subjects' range, ``results.metrics.outside_subjects``)."""
     row: dict[str, Any] = {"position": v.position, "job_id": v.job_id,
                            "overrides": v.overrides, "status": DELETED, "name": None,
@@ -55,7 +55,7 @@ def variant_row(store: SqlJobStore, v: StudyVariant, job: Job | None,
     if job.result is not None:
         for key in (*MEASURES, *RESULT_FIELDS):
             row[key] = _finite(job.result.get(key))
-        row["no_liftoff"] = no_liftoff_text(job.result) is not None
+        row["no_liftoff"] = never_left_ground(job.result)
         row["outside_subjects"] = outside_subjects(job.result)
     elif progress:
         its = store.iterations(job.id, progress.last_iteration - 1)

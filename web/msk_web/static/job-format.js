@@ -9,6 +9,12 @@ export const finite = (v) => (typeof v === "number" && Number.isFinite(v) ? v : 
  * ground (its liftoff_time_s is then its last frame, the time axis's zero in the report). */
 export const liftoffOf = (traj) => (!traj || traj.lifted_off === false ? null : finite(traj.liftoff_time_s));
 
+/** The word for a result still on the ground at its time limit (no_liftoff), and a table
+ * cell's mark of it, with why on hover. */
+export const NO_LIFTOFF = "no lift-off";
+export const noLiftoffMark = () => h("span", { class: "warn", title: "the feet were still on the "
+  + "ground at the time limit: the height is eq. 10 read there, not a jump" }, NO_LIFTOFF);
+
 /** Whether any run ({traj}) left the ground: only then do legends name a lift-off line. */
 export const anyLiftoff = (runs) => runs.some((r) => liftoffOf(r.traj) !== null);
 

@@ -3,7 +3,7 @@
 
 import { ApiError, api, errorText } from "./api.js";
 import { comparisonLegend, measuresTable, renderFigures } from "./compare.js";
-import { constraintBounds } from "./job-format.js";
+import { NO_LIFTOFF, constraintBounds } from "./job-format.js";
 import { vsQuery } from "./job-state.js";
 import { comparisonTable } from "./results-table.js";
 import { loadRuns, loadTrajectory } from "./runs.js";
@@ -50,7 +50,7 @@ function picker(state, jobsPage) {
   const select = h("select", { id: "compare-select", "aria-label": "add a job to compare" },
     h("option", { value: "" }, state.vs.length ? "— add a job —" : "— none —"),
     candidates.map((j) => h("option", { value: j.id },
-      `${displayName(j.name)} · ${j.no_liftoff ? "no lift-off" : `${num(j.best_jump_height_m, 3)} m`} · ${j.id}`)));
+      `${displayName(j.name)} · ${j.no_liftoff ? NO_LIFTOFF : `${num(j.best_jump_height_m, 3)} m`} · ${j.id}`)));
   select.addEventListener("change", () => { if (select.value) goVs(state, [...state.vs, select.value]); });
   return select;
 }
@@ -72,12 +72,15 @@ function comparePanel(state, jobsPage, runs) {
     runs.length > 1 ? measuresTable(runs) : null);
 }
 
-function summaryStats(s) {
+// `grounded`: the result never left the ground (GET /jobs/{id}/result's no_liftoff), so its
+// "jump" is eq. 10 read at the time limit and its velocity is the one there.
+function summaryStats(s, grounded) {
   return h("div", { class: "stats", id: "result-summary" },
     stat("Jump height", num(s.jump_height_m, 3), "m"),
-    liftoffStat(s),
+    stat("Lift-off time", grounded ? "none" : num(s.liftoff_time_s, 3),
+      grounded ? `by the ${num(s.t_final_s, 3)} s limit` : "s", { "data-stat": "liftoff" }),
     stat("Peak vertical GRF", num(s.peak_vgrf_n, 0), "N"),
-    stat(grounded(s) ? "COM velocity at the limit" : "Lift-off velocity", num(s.liftoff_vcom_mps, 3),
+    stat(grounded ? "COM velocity at the limit" : "Lift-off velocity", num(s.liftoff_vcom_mps, 3),
       "m/s", { "data-stat": "vcom" }),
     stat("Iterations", s.iterations ?? "–", ""),
     stat("Objective", sig(s.objective, 5), "m"),
@@ -85,16 +88,6 @@ function summaryStats(s) {
       s.relanded ? `${num(s.reland_peak_vgrf_n, 0)} N, not counted` : "", { "data-stat": "relanded" }),
     dipStat(s.countermovement_m),
     stepStat(s));
-}
-
-// A run whose feet were still down at its time limit has no lift-off: its "jump" is eq. 10
-// read there (results/metrics.py no_liftoff_text; the result's no_liftoff says why).
-const grounded = (s) => s.liftoff_time_s === null && s.sim_status === "t_end";
-
-function liftoffStat(s) {
-  const none = grounded(s);
-  return stat("Lift-off time", none ? "none" : num(s.liftoff_time_s, 3),
-    none ? `by the ${num(s.t_final_s, 3)} s limit` : "s", { "data-stat": "liftoff" });
 }
 
 function noLiftoffPanel(text) {
@@ -174,7 +167,7 @@ export async function buildResults(state, pane) {
   loading.remove();
   const runs = [{ job: state.job, result: own.result, traj: own.traj }, ...others];
   const summary = own.result.summary || {};
-  pane.append(...[noLiftoffPanel(own.result.no_liftoff)].filter(Boolean), summaryStats(summary),
+  pane.append(...[noLiftoffPanel(own.result.no_liftoff)].filter(Boolean), summaryStats(summary, Boolean(own.result.no_liftoff)),
     ...[constraintsPanel(summary.constraints)].filter(Boolean),
     comparePanel(state, own.jobsPage, runs),
     h("div", { class: "panel" }, h("h2", {}, "This result, the paper's model and the subjects"),

@@ -2,6 +2,7 @@
 
 import { api, errorText } from "./api.js";
 import { STATUSES, TERMINAL } from "./statuses.js";
+import { noLiftoffMark } from "./job-format.js";
 import { badge, clear, displayName, duration, h, num, progressBar, when } from "./util.js";
 
 export async function renderJobs(view, scope) {
@@ -74,7 +75,6 @@ const isTerminal = (j) => TERMINAL.has(j.status);
 /** The best iteration's jump; "no lift-off" for a result still on the ground at its time
  * limit, whose height is eq. 10 read there, no jump (JobSummary.no_liftoff). */
 function bestJump(j) {
-  if (j.no_liftoff) return h("span", { class: "warn", title: "the feet were still on the ground "
-    + "at the time limit: the height is eq. 10 read there, not a jump" }, "no lift-off");
+  if (j.no_liftoff) return noLiftoffMark();
   return j.best_jump_height_m === null ? "–" : `${num(j.best_jump_height_m, 3)} m`;
 }

@@ -3,6 +3,7 @@
 // variants sweep, and every finished variant overlaid on the paper's figures.
 
 import { api, errorText } from "./api.js";
+import { noLiftoffMark } from "./job-format.js";
 import { badge, clear, h, num, toast, when } from "./util.js";
 import { variantBars, variantLabel } from "./study_bars.js";
 import { measurePlot, overlayPlot, variantColor, variantDash } from "./study_plot.js";
@@ -79,9 +80,7 @@ function variantsTable(study) {
       : [h("td", { "data-col": "sets" }, setsLabel(v))]),
     h("td", {}, badge(v.status)),
     h("td", { class: "num" }, `${v.iterations_done}/${v.max_iterations ?? "?"}`),
-    v.no_liftoff ? h("td", { class: "num", "data-col": "jump", title: "the feet were still on "
-      + "the ground at the time limit: the height is eq. 10 read there, not a jump" }, "no lift-off")
-      : h("td", { class: "num", "data-col": "jump" }, cm(v.jump_height_m)),
+    h("td", { class: "num", "data-col": "jump" }, v.no_liftoff ? noLiftoffMark() : cm(v.jump_height_m)),
     h("td", { class: "num", "data-col": "step-limit",
       title: "the jump as the step goes to zero (decision 0041)" }, cm(v.jump_height_step_limit_m)),
     h("td", { class: "num" }, cell(v.liftoff_time_s, 3)), outsideCell(v),

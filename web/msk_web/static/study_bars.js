@@ -5,6 +5,7 @@
 // does not start at zero), so a dot, not a bar, marks each value.
 
 import { h, num } from "./util.js";
+import { NO_LIFTOFF } from "./job-format.js";
 import { variantColor } from "./study_plot.js";
 
 const BARS = [
@@ -50,7 +51,7 @@ export function variantBars(table) {
       h("span", { class: "bar-track" }, ...references(),
         values[i] === null ? null : h("span", { class: "bar-dot",
           style: { left: at(values[i]), background: variantColor(r.position) } })),
-      h("span", { class: "bar-value num" }, r.no_liftoff ? "no lift-off"
+      h("span", { class: "bar-value num" }, r.no_liftoff ? NO_LIFTOFF
         : values[i] === null ? "–" : `${num(values[i], dec)} ${unit}`)));
     const legend = h("p", { class: "muted bar-legend" },
       `scale ${num(lo, dec)}–${num(lo + span, dec)} ${unit};`,
