@@ -38,7 +38,7 @@ NUMERIC_SECTIONS: tuple[tuple[str, int], ...] = (
     ("ground", 10),  # eqs. 1-3: a b y0 cy g0 ga gb kh ch mu
     ("curves", 6),  # fl_width fpe_k fpe_e0 fv_A fv_ecc fv_c
     ("exp_clamp", 1), ("liftoff_fy", 1), ("implicit_ground", 1), ("clear_fy", 1),
-    ("ground_pull", 1), ("sites", MAX_SPRINGS),
+    ("ground_pull", 1), ("euler_lock", 1), ("sites", MAX_SPRINGS),
 )
 NUMERIC = _offsets(NUMERIC_SECTIONS)
 """Offset of each section; ``NUMERIC["size"]`` is where the ligament rows start."""

@@ -19,6 +19,7 @@ from msk_model import layout, ligaments, muscles
 from msk_model.ground import spring_sites
 from msk_model.options import ModelOptions
 from msk_model.skeleton import (
+    EULER_LOCK_COORDINATE,
     SEGMENTS,
     SIDES,
     Segment,
@@ -217,6 +218,7 @@ def _core_numeric(options: ModelOptions, nmuscle: int, site_ids: list[int],
         "implicit_ground": [1.0 if options.implicit_ground_damping else 0.0],
         "clear_fy": [options.clear_force],
         "ground_pull": [1.0 if options.ground_can_pull else 0.0],
+        "euler_lock": [float(coordinate_names().index(EULER_LOCK_COORDINATE))],
         "sites": [float(s) for s in site_ids] + [0.0] * (MAX_SPRINGS - len(site_ids)),
     }
     data: list[float] = []

@@ -97,6 +97,12 @@ SUBTALAR_AXIS: Vec3 = _unit((0.8147, 0.5772, -0.0542))
 # angle would need z = 0.829). Positive = toe extension (dorsiflexion).
 MTP_AXIS: Vec3 = _unit((-0.4695, 0.0, 0.8829))
 
+# The pelvis's orientation is the XYZ Euler chain of Figure 13 (list, rotation, tilt). Its
+# middle angle, the rotation about the vertical, locks the chain at +-90 deg: list and
+# tilt then turn about one axis, and their rates grow without bound as the lock nears
+# (a quarter turn of the body about its long axis). The core names a divergence there.
+EULER_LOCK_COORDINATE = "pelvis_rotation"
+
 SEGMENTS: tuple[Segment, ...] = (
     Segment(
         name="pelvis",

@@ -32,7 +32,7 @@ def test_the_built_core_has_the_python_layout() -> None:
     exported = native.exported_layout(lib)
     assert exported == native.expected_layout()
     assert exported["userdata.size"] == layout.NUSERDATA
-    assert exported["numeric.sites"] == layout.NUMERIC["sites"] == 28
+    assert exported["numeric.sites"] == layout.NUMERIC["sites"] == 29
     assert exported["result.message"] == native.MskResult.message.offset
     assert exported["options.size"] == ctypes.sizeof(native.MskOptions)
 

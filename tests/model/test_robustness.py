@@ -160,3 +160,24 @@ def test_state_forces_are_the_equations_of_motion() -> None:
         forces[flag + 2] = np.array(d.userdata[20:50])
     np.testing.assert_allclose(forces[0.0], forces[1.0], atol=1e-6)
     assert np.abs(forces[2.0] - forces[3.0]).max() > 1.0
+
+
+def test_a_quarter_turn_of_the_pelvis_is_reported_as_its_euler_lock() -> None:
+    """The pelvis's XYZ Euler chain (Figure 13) locks at 90 deg of rotation about the
+    vertical: a body thrown up spinning about its long axis (15 rad/s, with some tilt) gets
+    there after ~0.1 s, its list and tilt rates blow up, and the run ends as diverged with
+    a message that names the lock, not the step (benchmarks/robustness.py --jumps: 1 of
+    1000 patterns, twisted by random excitations after landing, ends so)."""
+    model = load_model(ModelOptions())
+    names = model.coordinates
+    state = equilibrium(model).state.copy()
+    state[names.index("pelvis_ty")] += 0.5  # in the air
+    state[model.mj.nq + names.index("pelvis_rotation")] = 15.0  # rad/s
+    state[model.mj.nq + names.index("pelvis_tilt")] = 0.5
+    quiet = Excitations(np.array([0.0, 1.0]), np.full((2, model.nmuscle), 0.01))
+    tr = simulate(model, quiet, state, t_end=0.4, record_every=10, follow_flight=True)
+    assert tr.result.status is SimStatus.DIVERGED
+    assert 0.1 < tr.result.t_final < 0.15
+    assert "pelvis rotation" in tr.result.message
+    assert "Euler angles lock at 90 deg" in tr.result.message
+    assert abs(np.degrees(tr.q[-1, names.index("pelvis_rotation")])) > 80.0

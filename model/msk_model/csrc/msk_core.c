@@ -82,6 +82,7 @@ static const layout_entry LAYOUT[] = {
   ENTRY("numeric.liftoff_fy", MSK_C_LIFTOFF_FY),
   ENTRY("numeric.implicit_ground", MSK_C_IMPLICIT_GROUND),
   ENTRY("numeric.clear_fy", MSK_C_CLEAR_FY), ENTRY("numeric.ground_pull", MSK_C_GROUND_PULL),
+  ENTRY("numeric.euler_lock", MSK_C_EULER_LOCK),
   ENTRY("numeric.sites", MSK_C_SITES), ENTRY("numeric.size", MSK_C_LIG),
   ENTRY("userdata.anchor", MSK_U_ANCHOR), ENTRY("userdata.grf", MSK_U_GRF),
   ENTRY("userdata.ligament", MSK_U_LIG), ENTRY("userdata.ligament_sq", MSK_U_LIGSQ),

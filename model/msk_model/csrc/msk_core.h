@@ -35,7 +35,9 @@
 #define MSK_C_IMPLICIT_GROUND 25 /* 1: ground dampers integrated implicitly */
 #define MSK_C_CLEAR_FY 26 /* F_lo: the feet have cleared once the elastic force fell below */
 #define MSK_C_GROUND_PULL 27 /* 1: eq. 1 as printed may pull the foot down */
-#define MSK_C_SITES 28    /* nspring site ids */
+#define MSK_C_EULER_LOCK 28 /* qpos address of the pelvis rotation, the middle angle of its
+                             * XYZ Euler chain: at +-90 deg the chain locks (-1: none) */
+#define MSK_C_SITES 29    /* nspring site ids */
 #define MSK_MAX_SPRING 10
 #define MSK_C_LIG (MSK_C_SITES + MSK_MAX_SPRING) /* nlig rows: dof K1 K2 K3 K4 th1 th2 */
 #define MSK_LIG_ROW 7

@@ -18,6 +18,10 @@
 #define MSK_CHATTER_PERSIST 20
 #define MSK_CHATTER_DV 0.5
 
+/* a divergence within this many degrees of the pelvis's Euler lock (rotation +-90 deg) is
+ * reported as the lock: the coordinates, not the motion, fail there (0020) */
+#define MSK_EULER_LOCK_DEG 5.0
+
 /* what one run keeps between steps */
 typedef struct {
   const msk_options* opt;
@@ -229,7 +233,14 @@ static int diverged(const mjModel* m, const mjData* d, rollout* r, msk_result* r
   res->status = MSK_ST_DIVERGED;
   res->diverged_step = step;
   res->t_final = d->time;
-  if (chatter_dof >= 0)
+  int lock = (int)core(m)[MSK_C_EULER_LOCK];
+  double turn = lock >= 0 && lock < m->nq ? d->qpos[lock] * (180.0 / 3.14159265358979323846)
+                                          : 0.0; /* deg */
+  if (isfinite(turn) && fabs(fabs(remainder(turn, 180.0)) - 90.0) < MSK_EULER_LOCK_DEG)
+    snprintf(res->message, sizeof(res->message),
+             "simulation diverged at t = %.4f s (step %d): pelvis rotation %.1f deg: its "
+             "Euler angles lock at 90 deg", d->time, step, turn);
+  else if (chatter_dof >= 0)
     snprintf(res->message, sizeof(res->message),
              "simulation diverged at t = %.4f s (step %d): step-to-step "
              "oscillation of dof %d; reduce the timestep", d->time, step, chatter_dof);
