@@ -26,6 +26,7 @@ from msk_model.mjcf import U_STATE_FORCES
 from msk_model.model import JumpModel
 from msk_model.posture import equilibrium
 from msk_model.simulate import Excitations, SimStatus, simulate
+from msk_model.skeleton import EULER_LOCK_COORDINATE
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -172,7 +173,7 @@ def test_a_quarter_turn_of_the_pelvis_is_reported_as_its_euler_lock() -> None:
     names = model.coordinates
     state = equilibrium(model).state.copy()
     state[names.index("pelvis_ty")] += 0.5  # in the air
-    state[model.mj.nq + names.index("pelvis_rotation")] = 15.0  # rad/s
+    state[model.mj.nq + names.index(EULER_LOCK_COORDINATE)] = 15.0  # rad/s
     state[model.mj.nq + names.index("pelvis_tilt")] = 0.5
     quiet = Excitations(np.array([0.0, 1.0]), np.full((2, model.nmuscle), 0.01))
     tr = simulate(model, quiet, state, t_end=0.4, record_every=10, follow_flight=True)
@@ -180,4 +181,4 @@ def test_a_quarter_turn_of_the_pelvis_is_reported_as_its_euler_lock() -> None:
     assert 0.1 < tr.result.t_final < 0.15
     assert "pelvis rotation" in tr.result.message
     assert "Euler angles lock at 90 deg" in tr.result.message
-    assert abs(np.degrees(tr.q[-1, names.index("pelvis_rotation")])) > 80.0
+    assert abs(np.degrees(tr.q[-1, names.index(EULER_LOCK_COORDINATE)])) > 80.0

@@ -234,8 +234,7 @@ static int diverged(const mjModel* m, const mjData* d, rollout* r, msk_result* r
   res->diverged_step = step;
   res->t_final = d->time;
   int lock = (int)core(m)[MSK_C_EULER_LOCK];
-  double turn = lock >= 0 && lock < m->nq ? d->qpos[lock] * (180.0 / 3.14159265358979323846)
-                                          : 0.0; /* deg */
+  double turn = lock >= 0 && lock < m->nq ? d->qpos[lock] * (180.0 / mjPI) : 0.0; /* deg */
   if (isfinite(turn) && fabs(fabs(remainder(turn, 180.0)) - 90.0) < MSK_EULER_LOCK_DEG)
     snprintf(res->message, sizeof(res->message),
              "simulation diverged at t = %.4f s (step %d): pelvis rotation %.1f deg: its "
