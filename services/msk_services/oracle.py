@@ -74,9 +74,13 @@ class JumpOracle:
         return sum((c.lower is not None) + (c.upper is not None) for c in self.spec.constraints)
 
     def initial_guess(self) -> np.ndarray:
-        """x0 of this oracle's spec: its initial guess, clipped into its bounds."""
-        x0: np.ndarray = np.clip(self.problem.initial_guess(self.spec.initial_guess),
-                                 self.lb, self.ub)
+        """x0 of this oracle's spec: its initial guess, clipped into its bounds, plus the
+        guess's seeded perturbation (if any), clipped again."""
+        g = self.spec.initial_guess
+        x0: np.ndarray = np.clip(self.problem.initial_guess(g), self.lb, self.ub)
+        if g.perturbation > 0.0:
+            draw = np.random.default_rng(g.seed).uniform(-1.0, 1.0, x0.size)
+            x0 = np.clip(x0 + draw * g.perturbation, self.lb, self.ub)
         return x0
 
     def constraints(self, out: Outcome) -> np.ndarray:

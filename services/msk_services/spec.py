@@ -147,12 +147,18 @@ class InitialGuess(_Strict):
     ankle extensors ramping to ``value`` by the third node; ``equilibrium``:
     the equilibrium activations held; ``constant``: ``value`` everywhere;
     ``values``: explicit (nodes, 27 or 54) excitations, e.g. an earlier result.
+    ``perturbation`` > 0 adds to every unknown a uniform draw from [-perturbation,
+    perturbation] (numpy's default generator seeded with ``seed``), clipped into the
+    bounds: a restart from near a point where an SQP stalled (docs/decisions/0048).
     """
 
     kind: Literal["extensor_ramp", "equilibrium", "constant", "values"] = "extensor_ramp"
     value: float = Field(0.6, ge=0.0, le=1.0)
     values: Annotated[list[Annotated[list[float], Field(max_length=54)]],
                       Field(max_length=64)] | None = None
+    perturbation: float = Field(0.0, ge=0.0, le=0.5, description=(
+        "half-width of a seeded uniform perturbation of every unknown of the guess"))
+    seed: int = Field(0, ge=0, le=2**32 - 1, description="seed of the perturbation")
 
     @model_validator(mode="after")
     def _values_given(self) -> InitialGuess:

@@ -34,8 +34,8 @@ FLOAT_FIELDS: list[tuple[str, ...]] = [
     ("optimizer", "gtol"), ("optimizer", "ftol"), ("optimizer", "xtol"),
     ("optimizer", "fd_step"), ("optimizer", "fd_min_step"), ("optimizer", "trust_radius"),
     ("optimizer", "max_trust_radius"), ("initial_guess", "value"),
-    ("initial_guess", "values", 0, 0), ("constraints", 0, "lower"),
-    ("constraints", 0, "upper"), ("excitation_bounds", 0, "from_s"),
+    ("initial_guess", "perturbation"), ("initial_guess", "values", 0, 0),
+    ("constraints", 0, "lower"), ("constraints", 0, "upper"), ("excitation_bounds", 0, "from_s"),
     ("excitation_bounds", 0, "to_s"), ("excitation_bounds", 0, "lower"),
     ("excitation_bounds", 0, "upper"),
 ]

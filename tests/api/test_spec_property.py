@@ -61,7 +61,8 @@ constraint = st.fixed_dictionaries(
     optional={"lower": near(0.0, 3.5), "upper": near(0.0, 3.5)})
 initial_guess = st.fixed_dictionaries(
     {"kind": st.sampled_from(["extensor_ramp", "equilibrium", "constant", "values"])},
-    optional={"value": near(0.0, 1.0),
+    optional={"value": near(0.0, 1.0), "perturbation": near(0.0, 0.6),
+              "seed": count(0, 2**33),
               "values": st.lists(st.lists(near(0.0, 1.0), min_size=27, max_size=27),
                                  min_size=2, max_size=3)})
 specs = st.fixed_dictionaries({}, optional={

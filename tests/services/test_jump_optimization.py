@@ -41,6 +41,33 @@ def test_specs_sharing_a_model_start_from_their_own_guesses(small_spec: ProblemS
     assert np.all(x0 <= ub) and np.count_nonzero(x0 == 0.1) == 2  # GAS at 0 and 0.08 s
 
 
+def test_a_perturbed_start_is_seeded_and_stays_in_the_bounds(small_spec: ProblemSpec,
+                                                             evaluator: LocalEvaluator) -> None:
+    """initial_guess.perturbation moves every unknown by a seeded uniform draw within the
+    half-width, clipped into the bounds (decision 0048): one seed gives one start, another
+    seed another, and a muscle held at 0 stays there."""
+    bounded = small_spec.model_validate({**small_spec.model_dump(), "excitation_bounds": [
+        {"muscle": "GAS", "to_s": 0.08, "upper": 0.0}]})
+    lb, ub = bounded.bounds()
+    plain = JumpOracle(bounded, evaluator).initial_guess()
+
+    def start(perturbation: float, seed: int) -> np.ndarray:
+        guess = bounded.initial_guess.model_copy(
+            update={"perturbation": perturbation, "seed": seed})
+        return JumpOracle(bounded.model_copy(update={"initial_guess": guess}),
+                          evaluator).initial_guess()
+
+    assert np.array_equal(start(0.0, 7), plain)
+    a, b = start(0.05, 1), start(0.05, 2)
+    assert np.array_equal(a, start(0.05, 1)) and not np.array_equal(a, b)
+    for x in (a, b):
+        assert np.all(x >= lb) and np.all(x <= ub)
+        assert np.abs(x - plain).max() <= 0.05 + 1e-15
+        inside = (plain > lb + 0.05) & (plain < ub - 0.05)
+        assert np.all(x[inside] != plain[inside])
+    assert np.all(a[ub == 0.0] == 0.0)
+
+
 @pytest.mark.slow
 def test_node_start_gradient_equals_the_gradient_from_t0(small_spec: ProblemSpec,
                                                          evaluator: LocalEvaluator) -> None:

@@ -186,6 +186,12 @@ def test_warm_variants_wait_for_the_base_job_and_start_from_its_iterate(
                                  warm_start=base.id))
     spec = store.get(named.variants[0].job_id).problem_spec()
     assert np.array_equal(np.asarray(spec.initial_guess.values).ravel(), x)
+    # a variant's own perturbation still applies on top of the iterate it starts from
+    hopped = studies.create(study(variants=[{"initial_guess.perturbation": 0.05,
+                                             "initial_guess.seed": 3}], warm_start=base.id))
+    guess = store.get(hopped.variants[0].job_id).problem_spec().initial_guess
+    assert (guess.kind, guess.perturbation, guess.seed) == ("values", 0.05, 3)
+    assert np.array_equal(np.asarray(guess.values).ravel(), x)
 
 
 def test_a_stale_job_is_taken_over_one_at_a_time(store: SqlJobStore) -> None:

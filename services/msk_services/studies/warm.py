@@ -21,7 +21,8 @@ def node_table(spec: ProblemSpec, x: np.ndarray) -> np.ndarray:
 
 
 def warm_spec(target: ProblemSpec, source: ProblemSpec, x: np.ndarray) -> ProblemSpec:
-    """``target`` whose initial guess is ``source``'s unknowns ``x``, resampled to it."""
+    """``target`` whose initial guess is ``source``'s unknowns ``x``, resampled to it (the
+    target's own perturbation, if any, still applies on top)."""
     table = node_table(source, x)
     if target.nodes != source.nodes or target.node_spacing_s != source.node_spacing_s:
         t_src, t_dst = source.node_times(), target.node_times()
@@ -30,8 +31,10 @@ def warm_spec(target: ProblemSpec, source: ProblemSpec, x: np.ndarray) -> Proble
     if target.symmetric:
         table = table[:, :27]
     values = np.clip(table, 0.0, 1.0).tolist()
-    return target.model_copy(update={"initial_guess": InitialGuess(kind="values",
-                                                                   values=values)})
+    guess = InitialGuess(kind="values", values=values,
+                         perturbation=target.initial_guess.perturbation,
+                         seed=target.initial_guess.seed)
+    return target.model_copy(update={"initial_guess": guess})
 
 
 def last_iterate(store: JobStore, job_id: str) -> np.ndarray | None:
