@@ -54,7 +54,7 @@ def test_the_default_step_overstates_the_jump_by_what_results_md_reports(
     assert 0.0 < s["jump_height_m"]["error_at_dt"] < 0.002
     assert 0.0 < s["objective_m"]["error_at_dt"] < 0.002
     assert 0.0 < s["score_vcom_mps"]["error_at_dt"] < 0.009
-    # lift-off moves by at most one default step (0.2624 s at 2e-4 s, 0.2623 s below)
+    # lift-off moves by at most one default step (0.2838 s at 2e-4 and 1e-4 s, then 0.28375)
     times = [r["liftoff_time_s"] for r in optimum["rows"]]
     assert max(times) - min(times) <= 2e-4 + 1e-9
 

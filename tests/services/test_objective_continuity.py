@@ -142,11 +142,12 @@ def test_a_shift_of_the_freeze_step_does_not_move_the_score() -> None:
     committed optimum of 2026-12-17 this scan crossed the shift from step 1351 to 1352, where
     the former discount (ground force only) jumped by 11.3 um (then 0.04 um), a slope of 0.01
     to a forward difference of 1e-3 (docs/decisions/0021-objective.md); on that of
-    2026-12-23 it crosses 1350 to 1351 (second differences up to 0.05 um)."""
+    2026-12-23 it crossed 1350 to 1351 (second differences up to 0.05 um), on that of
+    2026-12-24 it crosses 1457 to 1458 (up to 0.07 um)."""
     spec = variant("paper")
     problem = JumpProblem(spec)
     x = optimum(problem)
-    i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.097)
+    i = problem.model.muscle_names.index("RF_r")  # node 0, interior (0.345)
     assert 0.05 < x[i] < 0.95
     xs = np.tile(x, (81, 1))
     xs[:, i] += np.linspace(-0.02, 0.02, 81)

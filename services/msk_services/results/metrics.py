@@ -89,8 +89,9 @@ def _paper_values(model: JumpModel, traj: Trajectory, standing: float,
 COUNTERMOVEMENT_NOTE_M = 0.005
 """A dip of the centre of mass deeper than this before lift-off is named a countermovement
 (the report; the dashboard's "Countermovement" uses the same 5 mm): the paper's jump and its
-subjects' start from a static squat and only rise (our choice of threshold: ten times what
-the committed optimum sinks while it settles)."""
+subjects' start from a static squat and only rise (our choice of threshold, ten times what
+the optimum of its day sank while it settled; the optimum of 2026-12-24 sinks 1.7 mm, a
+start that relaxes first 30 mm)."""
 
 
 def never_left_ground(metrics: Mapping[str, Any]) -> bool:
