@@ -79,9 +79,10 @@ def refine(f: Along, intervals: list[Interval]) -> list[Interval]:
     and return the last ones kept. Where f is linear the four changes are equal; a kink
     makes them differ by its change of slope times the width, which shrinks; a step of f
     makes one of them differ by its size, which does not, so it stays inside."""
-    todo = list(intervals)
-    while todo[0][2] - todo[0][1] > W_FINE:
-        frac = np.array([0.25, 0.5, 0.75])
+    frac = np.array([0.25, 0.5, 0.75])
+    done = [iv for iv in intervals if iv[2] - iv[1] <= W_FINE]
+    todo = [iv for iv in intervals if iv[2] - iv[1] > W_FINE]
+    while todo:
         rows = np.repeat([iv[0] for iv in todo], 3)
         ts = np.concatenate([iv[1] + frac * (iv[2] - iv[1]) for iv in todo])
         inner = f(rows, ts).reshape(len(todo), 3)
@@ -92,20 +93,15 @@ def refine(f: Along, intervals: list[Interval]) -> list[Interval]:
             dv = np.diff(v)
             k = int(np.argmax(np.abs(dv - np.median(dv))))
             kept.append((row, float(t[k]), float(t[k + 1]), float(v[k]), float(v[k + 1])))
-        todo = kept
-    return todo
+        done += [iv for iv in kept if iv[2] - iv[1] <= W_FINE]
+        todo = [iv for iv in kept if iv[2] - iv[1] > W_FINE]
+    return done
 
 
 def steps_of(f: Along, intervals: list[Interval]) -> list[Interval]:
-    """The intervals of :func:`refine` (one level for all) over which f still changes by
-    more than NOISE: each holds a step of f (or a slope above NOISE / W_FINE)."""
-    by_width: dict[float, list[Interval]] = {}
-    for iv in intervals:
-        by_width.setdefault(iv[2] - iv[1], []).append(iv)
-    found = []
-    for group in by_width.values():
-        found += [iv for iv in refine(f, group) if abs(iv[4] - iv[3]) > NOISE]
-    return found
+    """The intervals of :func:`refine` over which f still changes by more than NOISE: each
+    holds a step of f (or a slope above NOISE / W_FINE)."""
+    return [iv for iv in refine(f, intervals) if abs(iv[4] - iv[3]) > NOISE]
 
 
 def unexplained(f: Along, ndir: int) -> list[Interval]:

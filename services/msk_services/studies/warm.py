@@ -31,9 +31,8 @@ def warm_spec(target: ProblemSpec, source: ProblemSpec, x: np.ndarray) -> Proble
     if target.symmetric:
         table = table[:, :27]
     values = np.clip(table, 0.0, 1.0).tolist()
-    guess = InitialGuess(kind="values", values=values,
-                         perturbation=target.initial_guess.perturbation,
-                         seed=target.initial_guess.seed)
+    guess = InitialGuess.model_validate(
+        {**target.initial_guess.model_dump(), "kind": "values", "values": values})
     return target.model_copy(update={"initial_guess": guess})
 
 
